@@ -1,0 +1,1 @@
+"""FMI plumbing: the one framework, the model scripts under ``models/`` and their build."""

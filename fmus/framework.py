@@ -1,0 +1,222 @@
+"""The one small framework every passive-arm FMU is built on.
+
+A model declares its FMI variables as data (:class:`Variable`, with unit and description)
+and implements four hooks that map them onto a physics or control core from ``plant/`` or
+``controller/``:
+
+``create_core()``
+    build the core from the parameter values (raise ``ValueError`` naming a bad one);
+``step_core(t, dt)``
+    read the input attributes, advance the core over ``[t, t + dt]``, write the outputs;
+``update_outputs()``
+    copy the core's current outputs onto the output attributes;
+``core_state()`` / ``restore_core_state(state)``
+    the core's hidden state as a JSON-serialisable dict, for FMU state get/set.
+
+Every variable is a plain attribute of the slave, so the cores never see FMI.
+
+Error policy: an exception raised by a hook reaches the importer as ``fmi2Fatal`` and its
+text (which names the offending variable) is passed to the importer's logger when the
+instance was created with logging on; the instance can still be terminated and freed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Initial
+
+PARAMETER = "parameter"
+INPUT = "input"
+OUTPUT = "output"
+
+# SI base-unit exponents (FMI 2.0 <BaseUnit>) of every unit the models use.
+UNIT_DEFINITIONS: dict[str, dict[str, float]] = {
+    "1": {},
+    "m": {"m": 1},
+    "kg": {"kg": 1},
+    "s": {"s": 1},
+    "Hz": {"s": -1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "m/s2": {"m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
+    "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "W": {"kg": 1, "m": 2, "s": -3},
+    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
+    "A": {"A": 1},
+    "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
+    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
+    "1/s": {"s": -1},
+    "1/s2": {"s": -2},
+}
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One FMI scalar variable of a model.
+
+    Parameters
+    ----------
+    name : str
+        FMI name; also the slave attribute that holds the value.
+    causality : {"parameter", "input", "output"}
+    start : float or int
+        Start value (parameters and inputs) or initial value (outputs).
+    unit : str, optional
+        A key of :data:`UNIT_DEFINITIONS`; ``None`` for Integer variables.
+    description : str
+    integer : bool
+        Integer variable (e.g. a mode switch) instead of Real.
+    """
+
+    name: str
+    causality: str
+    start: float | int
+    unit: str | None = None
+    description: str = ""
+    integer: bool = False
+
+    def __post_init__(self):
+        if self.causality not in (PARAMETER, INPUT, OUTPUT):
+            raise ValueError(f"variable {self.name}: unknown causality {self.causality!r}")
+        if self.unit is not None and self.unit not in UNIT_DEFINITIONS:
+            raise ValueError(f"variable {self.name}: unit {self.unit!r} has no definition")
+
+
+def parameter(name, start, unit=None, description="", integer=False):
+    """Declare a fixed parameter."""
+    return Variable(name, PARAMETER, start, unit, description, integer)
+
+
+def input(name, start, unit=None, description="", integer=False):  # noqa: A001 (FMI word)
+    """Declare an input."""
+    return Variable(name, INPUT, start, unit, description, integer)
+
+
+def output(name, unit=None, description="", start=0.0, integer=False):
+    """Declare an output."""
+    return Variable(name, OUTPUT, start, unit, description, integer)
+
+
+class CoreSlave(Fmi2Slave):
+    """Base class of every passive-arm FMU: declared variables mapped onto a core.
+
+    Subclasses set :attr:`variables` (and usually ``description``, ``default_experiment``
+    and :attr:`runtime_requirements`) and implement the hooks of the module docstring.
+    """
+
+    variables: ClassVar[tuple[Variable, ...]] = ()
+    runtime_requirements: ClassVar[tuple[str, ...]] = ("numpy>=1.26",)
+    author = "passive-arm developers"
+    license = "MIT"
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.core = None
+        for var in self.variables:
+            setattr(self, var.name, var.start)
+            self.register_variable(self._fmi_variable(var))
+
+    @staticmethod
+    def _fmi_variable(var: Variable):
+        kind = Integer if var.integer else Real
+        if var.causality == PARAMETER:
+            return kind(var.name, causality=Fmi2Causality.parameter,
+                        variability=Fmi2Variability.fixed, description=var.description)
+        variability = Fmi2Variability.discrete if var.integer else Fmi2Variability.continuous
+        if var.causality == INPUT:
+            return kind(var.name, causality=Fmi2Causality.input,
+                        variability=variability, description=var.description)
+        # Outputs are exact at initialisation: exit_initialization_mode computes them.
+        return kind(var.name, causality=Fmi2Causality.output, variability=variability,
+                    initial=Fmi2Initial.exact, description=var.description)
+
+    # -- hooks ---------------------------------------------------------------------------
+    def create_core(self) -> None:
+        raise NotImplementedError
+
+    def step_core(self, current_time: float, step_size: float) -> None:
+        raise NotImplementedError
+
+    def update_outputs(self) -> None:
+        raise NotImplementedError
+
+    def core_state(self) -> dict[str, Any]:
+        return {}
+
+    def restore_core_state(self, state: dict[str, Any]) -> None:
+        pass
+
+    # -- helpers for the hooks -----------------------------------------------------------
+    def values(self, causality: str) -> dict[str, float | int]:
+        """Current values of the variables of one causality, by name."""
+        return {v.name: getattr(self, v.name) for v in self.variables
+                if v.causality == causality}
+
+    def check_finite(self, causality: str) -> None:
+        """Raise ``ValueError`` naming the first non-finite variable of a causality."""
+        for var in self.variables:
+            if var.causality == causality:
+                value = getattr(self, var.name)
+                if not math.isfinite(value):
+                    raise ValueError(f"{self.modelName}: {var.causality} {var.name} = "
+                                     f"{value!r} is not finite")
+
+    # -- FMI -----------------------------------------------------------------------------
+    def exit_initialization_mode(self):
+        self.check_finite(PARAMETER)
+        self.check_finite(INPUT)
+        self.create_core()
+        self.update_outputs()
+
+    def do_step(self, current_time, step_size):
+        self.step_core(current_time, step_size)
+        return True
+
+    def _get_fmu_state(self):
+        state = {v.name: getattr(self, v.name) for v in self.variables}
+        state["core"] = self.core_state() if self.core is not None else None
+        # The JSON round trip copies (the host keeps the dict while the model moves on) and
+        # proves the state serialisable.
+        return json.loads(json.dumps(state))
+
+    def _set_fmu_state(self, state):
+        state = json.loads(json.dumps(state))
+        core_state = state.pop("core")
+        for name, value in state.items():
+            setattr(self, name, value)
+        if core_state is not None:
+            if self.core is None:
+                self.create_core()
+            self.restore_core_state(core_state)
+
+    def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
+        options = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True,
+                   **model_options}
+        root = super().to_xml(options)
+        units = sorted({v.unit for v in self.variables if v.unit is not None})
+        if units:
+            definitions = Element("UnitDefinitions")
+            for unit in units:
+                SubElement(SubElement(definitions, "Unit", name=unit), "BaseUnit",
+                           {k: str(e) for k, e in UNIT_DEFINITIONS[unit].items()})
+            # The schema wants UnitDefinitions right after the CoSimulation element.
+            root.insert(1, definitions)
+        by_name = {v.name: v for v in self.variables}
+        for scalar in root.find("ModelVariables"):
+            var = by_name.get(scalar.get("name"))
+            if var is not None and var.unit is not None:
+                scalar.find("Real").set("unit", var.unit)
+        return root
