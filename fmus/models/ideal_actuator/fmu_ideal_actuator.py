@@ -1,0 +1,48 @@
+"""IdealActuator FMU: the paper's actuator, torque = command within ±tau_max."""
+
+from pythonfmu import DefaultExperiment
+
+from fmus.framework import CoreSlave, input, output, parameter
+from plant.actuators import IdealActuator as IdealActuatorCore
+
+ACTUATOR_INPUTS = (
+    input("command", 50.0, "N.m", "joint-1 torque command"),
+    input("omega", 0.5, "rad/s", "joint-1 speed"),
+    input("q", 0.0, "rad", "joint-1 angle"),
+)
+ACTUATOR_OUTPUTS = (
+    output("tau", "N.m", "torque applied to joint 1"),
+    output("current", "A", "motor current (0: no motor)"),
+    output("voltage", "V", "motor terminal voltage (0: no motor)"),
+    output("power", "W", "power drawn: the mechanical power tau*omega (lossless)"),
+)
+
+
+class IdealActuator(CoreSlave):
+    description = "Ideal joint-1 torque source: tau = command saturated at +-tau_max"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.01, step_size=0.001)
+    variables = (
+        parameter("tau_max", 100.0, "N.m", "torque limit"),
+        *ACTUATOR_INPUTS,
+        *ACTUATOR_OUTPUTS,
+    )
+
+    def create_core(self):
+        self.core = IdealActuatorCore(tau_max=self.tau_max)
+        self.core.initialize(self.command, self.omega, self.q)
+
+    def step_core(self, t, dt):
+        self.core.step(t, dt, self.command, self.omega, self.q)
+        self.update_outputs()
+
+    def update_outputs(self):
+        self.tau = self.core.tau
+        self.current = self.core.current
+        self.voltage = self.core.voltage
+        self.power = self.core.power
+
+    def core_state(self):
+        return self.core.get_state()
+
+    def restore_core_state(self, state):
+        self.core.set_state(state)
