@@ -1,0 +1,245 @@
+"""The digital sliding controller: one sample every call, output held until the next.
+
+:class:`SlidingController` is what the SlidingController FMU wraps. Each call of
+:meth:`SlidingController.step` samples the measured joint angles and speeds at ``t``,
+chooses the controlled joint and its reference (a fixed joint tracking a sinusoid, or the
+point-to-point supervisor), evaluates the nominal reduced model, runs the sliding law and
+returns the outputs, which the caller holds over ``[t, t + dt]`` (zero-order hold).
+
+The torque demand of the law (``tau_demand``) is kept apart from the final joint-1 command
+(``tau1_cmd``): today they are equal (torque output); an output stage that turns the
+demand into a motor voltage goes between them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from controller.fuzzy import FuzzySystem
+from controller.nominal import NominalModel
+from controller.reference import SinusoidReference
+from controller.sliding import LAW_NAMES, PAPER_GAMMA, PAPER_THETA0, make_law
+from controller.supervisor import PointToPointSupervisor, brake_commands
+from plant.reduced import CouplingSingularityError
+
+# Mode numbers: 1, 2, 3 track that joint's sinusoid; 0 runs the point-to-point supervisor.
+SUPERVISOR_MODE = 0
+MODES = (0, 1, 2, 3)
+
+MEASUREMENT_NAMES = ("q1", "q2", "q3", "qd1", "qd2", "qd3")
+
+
+class ControllerOutput(NamedTuple):
+    """Outputs of one sample, held over the sample."""
+
+    tau1_cmd: float
+    """Joint-1 command, N·m (equal to ``tau_demand`` in torque output)."""
+    brake2_cmd: float
+    """Brake 2 command, 0 released, 1 engaged."""
+    brake3_cmd: float
+    """Brake 3 command, 0 released, 1 engaged."""
+    S: float
+    """Sliding variable of the controlled joint, rad/s."""
+    e: float
+    """Tracking error q - q_ref of the controlled joint, rad."""
+    q_ref: float
+    """Reference angle of the controlled joint, rad."""
+    d_hat: float
+    """Fuzzy disturbance estimate, rad/s² (0 for CSMC and boundary-layer)."""
+    theta: tuple
+    """Fuzzy output centres θ (5 values, rad/s²; zeros for the non-adaptive laws)."""
+    singular: bool
+    """The nominal model's coupling was lost this sample: torque held, no adaptation."""
+    tau_demand: float
+    """Saturated torque demand of the sliding law, N·m."""
+    saturated: bool
+    """The torque limit was active this sample."""
+    controlled_joint: int
+    """Joint controlled this sample (1, 2 or 3)."""
+
+
+class SlidingController:
+    """Discrete sliding controller of the passive arm.
+
+    Parameters
+    ----------
+    law : SlidingLaw
+        The sliding law (:mod:`controller.sliding`).
+    mode : int
+        3, 2 or 1: track ``reference`` with that joint; 0: the point-to-point supervisor.
+    nominal_model : callable
+        ``nominal_model(controlled_joint, q, qd) -> (f_hat, b_hat)`` with ``q``, ``qd``
+        tuples of 3 floats; raises :class:`plant.reduced.CouplingSingularityError` where the
+        controlled joint's coupling to joint 1 is lost.
+    reference : SinusoidReference, optional
+        Reference of the tracked joint (modes 1-3).
+    supervisor : PointToPointSupervisor, optional
+        Supervisor (mode 0).
+
+    Raises
+    ------
+    ValueError
+        If ``mode`` is unknown or the object the mode needs is missing.
+    """
+
+    def __init__(self, law, mode, nominal_model, reference=None, supervisor=None):
+        if mode not in MODES:
+            raise ValueError(f"mode = {mode!r} is unknown; known modes: {MODES} "
+                             "(0 point-to-point, 1-3 track that joint)")
+        if mode == SUPERVISOR_MODE and supervisor is None:
+            raise ValueError("mode = 0 (point-to-point) needs a supervisor")
+        if mode != SUPERVISOR_MODE and reference is None:
+            raise ValueError(f"mode = {mode} (tracking) needs a reference")
+        self.law = law
+        self.mode = mode
+        self.nominal_model = nominal_model
+        self.reference = reference
+        self.supervisor = supervisor
+        joint = supervisor.controlled_joint if mode == SUPERVISOR_MODE else mode
+        self.output = self._initial_output(joint)
+
+    def _theta(self):
+        theta = getattr(self.law, "theta", None)
+        return (0.0,) * 5 if theta is None else tuple(theta)
+
+    def _initial_output(self, joint):
+        brake2, brake3 = brake_commands(joint)
+        return ControllerOutput(0.0, brake2, brake3, 0.0, 0.0, 0.0, 0.0, self._theta(),
+                                False, 0.0, False, joint)
+
+    @classmethod
+    def from_parameters(cls, law="afsc", mode=3, lambda_s=2.0, K=1.0, phi=0.1,
+                        gamma=PAPER_GAMMA, k_robust=0.0, theta0=PAPER_THETA0,
+                        mf_centers=(-1.5, -0.75, 0.0, 0.75, 1.5),
+                        mf_widths=(0.375,) * 5, tau_max=50.0, arm=None,
+                        ref_amplitude=0.5, ref_frequency=1.0, ref_offset=0.0,
+                        targets=(0.0, 0.0, 0.0), supervisor_options=None,
+                        min_coupling=None):
+        """Build the controller from flat parameters (the FMU's parameter names).
+
+        Parameters
+        ----------
+        law : str
+            One of :data:`controller.sliding.LAW_NAMES`.
+        mode : int
+            See the class.
+        lambda_s, K, phi, gamma, k_robust, theta0, tau_max
+            Law parameters, see :mod:`controller.sliding`.
+        mf_centers, mf_widths : sequence of float
+            Input sets of the fuzzy system on S, rad/s.
+        arm : plant.arm.ArmParameters, optional
+            Nominal arm (default: the paper's arm in a horizontal plane).
+        ref_amplitude, ref_frequency, ref_offset : float
+            Sinusoid reference (rad, rad/s, rad).
+        targets : sequence of 3 float
+            Point-to-point targets (q1, q2, q3), rad.
+        supervisor_options : dict, optional
+            Keyword arguments of :class:`PointToPointSupervisor` besides ``targets``.
+        min_coupling : float, optional
+            Singularity threshold of the nominal model (default: its own).
+        """
+        if law not in LAW_NAMES:
+            raise ValueError(f"law = {law!r} is unknown; known laws: {LAW_NAMES}")
+        fuzzy = FuzzySystem(mf_centers, mf_widths)
+        sliding_law = make_law(law, lambda_s, K=K, phi=phi, gamma=gamma,
+                               k_robust=k_robust, theta0=theta0, fuzzy=fuzzy,
+                               tau_max=tau_max)
+        nominal = NominalModel(arm, min_coupling=min_coupling)
+        reference = SinusoidReference(ref_amplitude, ref_frequency, ref_offset)
+        supervisor = PointToPointSupervisor(targets, **(supervisor_options or {}))
+        return cls(sliding_law, mode, nominal, reference, supervisor)
+
+    def step(self, t, dt, q1, q2, q3, qd1, qd2, qd3):
+        """Sample the measurements at ``t`` and compute the outputs held over ``dt``.
+
+        Parameters
+        ----------
+        t : float
+            Sample time, s.
+        dt : float
+            Sample period (hold time), s (> 0).
+        q1, q2, q3 : float
+            Measured joint angles, rad.
+        qd1, qd2, qd3 : float
+            Measured joint speeds, rad/s.
+
+        Returns
+        -------
+        ControllerOutput
+
+        Raises
+        ------
+        ValueError
+            If a measurement, ``t`` or ``dt`` is not finite, or ``dt`` <= 0.
+        """
+        q = (q1, q2, q3)
+        qd = (qd1, qd2, qd3)
+        # One test for the common case; the sum is not finite if any term is not.
+        if not math.isfinite(q1 + q2 + q3 + qd1 + qd2 + qd3):
+            for name, value in zip(MEASUREMENT_NAMES, q + qd):
+                if not math.isfinite(value):
+                    raise ValueError(f"measurement {name} = {value!r} is not finite")
+        if not (math.isfinite(t) and dt > 0.0 and math.isfinite(dt)):
+            raise ValueError(f"sample time t = {t!r} and period dt = {dt!r} must be "
+                             "finite, dt > 0")
+        if self.mode == SUPERVISOR_MODE:
+            joint, q_ref, qd_ref, qdd_ref, switched = self.supervisor.update(t, dt, q, qd)
+            if switched:
+                # θ models the lumped uncertainty of one reduced model; another joint
+                # has another one.
+                self.law.reset()
+        else:
+            joint = self.mode
+            q_ref, qd_ref, qdd_ref = self.reference.evaluate(t)
+        brake2, brake3 = brake_commands(joint)
+        e = q[joint - 1] - q_ref
+        ed = qd[joint - 1] - qd_ref
+        try:
+            f_hat, b_hat = self.nominal_model(joint, q, qd)
+        except CouplingSingularityError:
+            s, d_hat = self.law.hold(e, ed)
+            tau_demand = self.output.tau_demand
+            singular = True
+            saturated = self.output.saturated
+        else:
+            s, d_hat, tau_demand, saturated = self.law.control(e, ed, qdd_ref, f_hat,
+                                                               b_hat, dt)
+            singular = False
+        tau1_cmd = tau_demand
+        self.output = ControllerOutput(tau1_cmd, brake2, brake3, s, e, q_ref, d_hat,
+                                       self._theta(), singular, tau_demand, saturated,
+                                       joint)
+        return self.output
+
+    def preview(self, t, q1, q2, q3, qd1, qd2, qd3):
+        """Outputs for a sample at ``t`` without advancing any state (for initialisation).
+
+        Returns
+        -------
+        ControllerOutput
+            Also stored as :attr:`output`, as the held output before the first step.
+        """
+        state = self.get_state()
+        # The period only advances state (adaptation, dwell), which is restored below.
+        output = self.step(t, 1.0, q1, q2, q3, qd1, qd2, qd3)
+        self.set_state(state)
+        self.output = output
+        return output
+
+    def get_state(self):
+        """All hidden state (adaptive θ, supervisor, held output), JSON-serialisable."""
+        out = self.output._asdict()
+        out["theta"] = list(out["theta"])
+        return {"law": self.law.get_state(),
+                "supervisor": self.supervisor.get_state() if self.supervisor else None,
+                "output": out}
+
+    def set_state(self, state):
+        """Restore the state saved by :meth:`get_state`."""
+        self.law.set_state(state["law"])
+        if self.supervisor is not None and state["supervisor"] is not None:
+            self.supervisor.set_state(state["supervisor"])
+        out = dict(state["output"])
+        out["theta"] = tuple(out["theta"])
+        self.output = ControllerOutput(**out)
