@@ -18,7 +18,8 @@ payload change in the paper scenario):
   smooth torque tracking the ~0.16 Hz reference has almost none.
 
 and, for the whole run only, the drift of the internal joint 1, ``q1_drift`` = max |q1 -
-q1(0)| (rad), which the paper never shows.
+q1(0)| (rad), which the paper never shows (``drift`` gives the same for every joint: a
+braked joint's drift is its slip).
 """
 
 from __future__ import annotations
@@ -245,9 +246,8 @@ def compute_metrics(result, scenario=None, band=SETTLING_BAND_RAD,
         mask = (time >= a) & ((time <= b) if last else (time < b))
         per_window[name] = {"start": a, "end": b,
                             **window_metrics(time[mask], e[mask], u[mask], band, cutoff_hz)}
-    q1 = signals.get("plant.q1")
-    q1_drift = (float(np.max(np.abs(np.asarray(q1, float) - float(q1[0]))))
-                if q1 is not None and len(q1) else None)
+    drift = {f"q{i}": _drift(signals[f"plant.q{i}"]) for i in (1, 2, 3)
+             if f"plant.q{i}" in signals and len(signals[f"plant.q{i}"])}
     return {
         "controlled_joint": joint,
         "status": get("status", "ok"),
@@ -263,10 +263,17 @@ def compute_metrics(result, scenario=None, band=SETTLING_BAND_RAD,
                           "non-DC power, FFT periodogram",
             "tv_u": "sum |u[k+1] - u[k]| at the recorded interval (N·m)",
             "q1_drift": "max |q1 - q1(0)| over the run (rad)",
+            "drift": "max |qi - qi(0)| of every recorded joint (rad)",
         },
         "windows": per_window,
-        "q1_drift": q1_drift,
+        "q1_drift": drift.get("q1"),
+        "drift": drift,
     }
+
+
+def _drift(q) -> float:
+    q = np.asarray(q, dtype=float)
+    return float(np.max(np.abs(q - q[0])))
 
 
 def _json_safe(value):

@@ -94,7 +94,7 @@ def test_compute_metrics_without_events_and_error_from_reference():
     out = m.compute_metrics(run, scenario)
     assert list(out["windows"]) == ["whole"]
     assert out["windows"]["whole"]["rms_error"] == pytest.approx(0.25)
-    assert out["q1_drift"] is None
+    assert out["q1_drift"] is None and out["drift"] == {"q2": 0.0}
     with pytest.raises(ValueError, match="plant.q3"):
         m.compute_metrics(run, SCENARIO)
 
