@@ -16,6 +16,10 @@ model                      command -> torque               module
 """
 
 from plant.actuators.base import Actuator
+from plant.actuators.dc_motor import DCMotor
 from plant.actuators.ideal import IdealActuator
+from plant.actuators.motor import RE40_HD160, MotorParameters
+from plant.actuators.torque_loop import TorqueLoopActuator
 
-__all__ = ["Actuator", "IdealActuator"]
+__all__ = ["Actuator", "DCMotor", "IdealActuator", "MotorParameters", "RE40_HD160",
+           "TorqueLoopActuator"]

@@ -1,0 +1,211 @@
+"""Inner current loop of the voltage output stage: design and discrete PI.
+
+In voltage output the sliding law's torque demand becomes a current reference
+i_ref = τ_demand / (η N k_t) for a PI current loop with back-EMF feed-forward,
+
+    V = sat(kp e + x + k_e N ω, ±V_max),  e = i_ref - i,  x⁺ = x + ki T e
+
+(ω the measured joint speed). The feed-forward cancels the back-EMF, so the loop sees the
+armature alone, P(s) = 1 / (L s + R). Sampled at T with the voltage held (zero-order hold),
+P(z) = (1 - a) / (R (z - a)), a = exp(-T R / L). The design puts the PI zero on the plant
+pole (ki T = kp (1 - a)), leaving the loop
+
+    L(z) = g z^-d / (z - 1),   g = kp (1 - a) / R
+
+(d samples of transport delay between the current sample and the voltage reaching the
+motor), a discrete integrator whose crossover is at the bandwidth target ωc where
+g = 2 sin(ωc T / 2); its phase margin is 90° - (d + 1/2) ωc T. :func:`design_current_loop`
+builds L(z) with python-control and measures crossover and margins with
+``control.margin`` (they are what the report prints).
+
+Anti-windup by conditional integration (clamping): while the voltage is saturated, the
+integrator is frozen if the error would drive it further into the saturation.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import control
+
+
+def _positive(name, value):
+    value = float(value)
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"{name} = {value!r} must be finite and > 0")
+    return value
+
+
+class CurrentLoopDesign(NamedTuple):
+    """Gains and measured loop properties of a current-loop design."""
+
+    kp: float
+    """Proportional gain, V/A."""
+    ki: float
+    """Integral gain, V/(A·s)."""
+    sample_time: float
+    """Sample period T, s."""
+    delay_samples: int
+    """Transport delay d in the loop, samples."""
+    bandwidth_target: float
+    """Requested crossover ωc, rad/s."""
+    crossover: float
+    """Measured gain crossover of the discrete loop, rad/s."""
+    phase_margin: float
+    """Measured phase margin, degrees."""
+    gain_margin: float
+    """Measured gain margin, absolute (inf if none)."""
+    phase_crossover: float
+    """Frequency of the gain margin, rad/s (nan if none)."""
+
+
+def current_loop_tf(resistance, inductance, sample_time, kp, ki, delay_samples=0):
+    """The discrete open loop PI(z) P(z) z^-d as a python-control transfer function.
+
+    Parameters
+    ----------
+    resistance, inductance : float
+        Armature R (Ohm) and L (H), > 0.
+    sample_time : float
+        T (s), > 0.
+    kp, ki : float
+        PI gains (V/A, V/(A·s)).
+    delay_samples : int
+        Transport delay d (samples), >= 0.
+    """
+    armature = control.tf([1.0], [inductance, resistance])
+    plant = control.sample_system(armature, sample_time, method="zoh")
+    pi = control.tf([kp, ki * sample_time - kp], [1.0, -1.0], sample_time)
+    delay = control.tf([1.0], [1.0] + [0.0] * delay_samples, sample_time)
+    return pi * plant * delay
+
+
+def design_current_loop(resistance, inductance, sample_time, bandwidth,
+                        delay_samples=0) -> CurrentLoopDesign:
+    """PI gains for a crossover at ``bandwidth``, and the loop's measured margins.
+
+    Parameters
+    ----------
+    resistance, inductance : float
+        Armature R (Ohm) and L (H), > 0.
+    sample_time : float
+        Sample period T (s), > 0.
+    bandwidth : float
+        Crossover target ωc (rad/s), > 0 and below the Nyquist frequency π/T.
+    delay_samples : int, optional
+        Transport delay d (samples), >= 0.
+
+    Returns
+    -------
+    CurrentLoopDesign
+
+    Raises
+    ------
+    ValueError
+        Naming a non-positive parameter, or ``bandwidth`` at or above π/T.
+    """
+    R = _positive("resistance", resistance)
+    L = _positive("inductance", inductance)
+    T = _positive("sample_time", sample_time)
+    wc = _positive("bandwidth", bandwidth)
+    if not wc * T < math.pi:
+        raise ValueError(f"bandwidth = {wc!r} rad/s must be below the Nyquist frequency "
+                         f"pi / sample_time = {math.pi / T!r} rad/s")
+    if not (isinstance(delay_samples, int) and delay_samples >= 0):
+        raise ValueError(f"delay_samples = {delay_samples!r} must be an integer >= 0")
+    one_minus_a = -math.expm1(-T * R / L)
+    loop_gain = 2.0 * math.sin(0.5 * wc * T)
+    kp = loop_gain * R / one_minus_a
+    ki = kp * one_minus_a / T
+    # minreal removes the cancelled pole-zero pair, which otherwise gives margin()
+    # spurious numerical phase crossings.
+    loop = control.minreal(current_loop_tf(R, L, T, kp, ki, delay_samples), verbose=False)
+    _gm, pm, _w_pc, w_gc = control.margin(loop)
+    gm, w_pc = _gain_margin(loop, T)
+    return CurrentLoopDesign(kp, ki, T, delay_samples, wc, float(w_gc), float(pm), gm, w_pc)
+
+
+def _gain_margin(loop, sample_time):
+    """Smallest gain margin over the phase crossovers in (0, π/T], and its frequency.
+
+    ``control.stability_margins`` reports a spurious crossover at ω = 0 for a discrete
+    integrator and misses one exactly at the Nyquist frequency (where g / (z - 1) is real
+    and negative); both are handled here.
+    """
+    gms, _pms, _sms, w_pcs, _w_gcs, _w_sms = control.stability_margins(loop, returnall=True)
+    candidates = [(float(g), float(w)) for g, w in zip(gms, w_pcs) if w > 0.0]
+    nyquist = complex(loop(-1.0))
+    if nyquist.real < 0.0 and abs(nyquist.imag) <= 1e-9 * abs(nyquist):
+        candidates.append((1.0 / abs(nyquist), math.pi / sample_time))
+    return min(candidates) if candidates else (math.inf, math.nan)
+
+
+class CurrentLoop:
+    """Discrete PI current controller with back-EMF feed-forward and anti-windup.
+
+    Parameters
+    ----------
+    kp, ki : float
+        Gains (V/A, V/(A·s)), e.g. from :func:`design_current_loop`; >= 0, kp > 0.
+    back_emf_per_joint_speed : float
+        k_e N (V·s/rad), >= 0.
+    voltage_max : float
+        Supply limit (V), > 0.
+    current_max : float
+        Limit of the current reference (A), > 0.
+    """
+
+    def __init__(self, kp, ki, back_emf_per_joint_speed, voltage_max, current_max):
+        self.kp = _positive("kp", kp)
+        self.ki = float(ki)
+        if not (math.isfinite(self.ki) and self.ki >= 0.0):
+            raise ValueError(f"ki = {ki!r} must be finite and >= 0")
+        self.back_emf_per_joint_speed = float(back_emf_per_joint_speed)
+        if not (math.isfinite(self.back_emf_per_joint_speed)
+                and self.back_emf_per_joint_speed >= 0.0):
+            raise ValueError(f"back_emf_per_joint_speed = {back_emf_per_joint_speed!r} "
+                             "must be finite and >= 0")
+        self.voltage_max = _positive("voltage_max", voltage_max)
+        self.current_max = _positive("current_max", current_max)
+        self.integral = 0.0
+        self.saturated = False
+
+    def step(self, dt, current_ref, current, omega):
+        """One sample: the terminal voltage (V) held over the next ``dt`` s.
+
+        Parameters
+        ----------
+        dt : float
+            Sample period (s), > 0.
+        current_ref : float
+            Current reference (A); limited to ±current_max.
+        current : float
+            Measured motor current (A).
+        omega : float
+            Measured joint speed (rad/s).
+        """
+        if not math.isfinite(current_ref + current + omega):
+            for name, value in (("current_ref", current_ref), ("current", current),
+                                ("omega", omega)):
+                if not math.isfinite(value):
+                    raise ValueError(f"current loop: {name} = {value!r} is not finite")
+        i_max, v_max = self.current_max, self.voltage_max
+        error = max(-i_max, min(i_max, current_ref)) - current
+        unsaturated = (self.kp * error + self.integral
+                       + self.back_emf_per_joint_speed * omega)
+        voltage = max(-v_max, min(v_max, unsaturated))
+        self.saturated = voltage != unsaturated
+        # Clamping: no integration that would deepen the saturation.
+        if not (self.saturated and error * unsaturated > 0.0):
+            self.integral += self.ki * dt * error
+        return voltage
+
+    def get_state(self):
+        """The integrator and the saturation flag, JSON-serialisable."""
+        return {"integral": self.integral, "saturated": self.saturated}
+
+    def set_state(self, state):
+        """Restore a state from :meth:`get_state`."""
+        self.integral = float(state["integral"])
+        self.saturated = bool(state["saturated"])

@@ -1,0 +1,136 @@
+"""Datasheet constants of a joint-1 drive: brushed DC servo motor and gearbox.
+
+The default, :data:`RE40_HD160`, is a 48 V, 150 W graphite-brushed DC servo of the
+maxon RE 40 class (catalogue-style constants, rounded) behind a harmonic-drive-like gear of
+ratio 160 (size-20 class: efficiency ~0.75, torsional stiffness ~2.5e4 N·m/rad, no
+backlash). Sizing for the arm's joint 1: the joint gets η N k_t = 7.2 N·m per ampere, so
+the drive's peak current of 12 A gives ~87 N·m (the controllers' torque limit is 100 N·m,
+their demand in the paper scenario a few tens of N·m) and the rated 3.2 A ~23 N·m
+continuously; the no-load joint speed at 48 V is V/(k_e N) = 5.0 rad/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from plant.actuators.base import non_negative, positive
+
+
+@dataclass(frozen=True)
+class MotorParameters:
+    """A permanent-magnet DC motor, its drive's limits and its gearbox.
+
+    Parameters
+    ----------
+    resistance : float
+        Terminal resistance R (Ohm), > 0.
+    inductance : float
+        Terminal inductance L (H), > 0.
+    torque_constant : float
+        k_t (N·m/A), > 0.
+    back_emf_constant : float
+        k_e (V·s/rad), > 0 (equal to k_t in SI units for an ideal machine).
+    rotor_inertia : float
+        J_m, motor rotor inertia (kg·m2), > 0; the joint sees J_m N².
+    gear_ratio : float
+        N (motor speed / joint speed), > 0.
+    gear_efficiency : float
+        η in (0, 1]: the joint gets η N k_t i (in both power directions).
+    voltage_max : float
+        Supply voltage (V), > 0: the terminal voltage is clipped to ±voltage_max.
+    current_max : float
+        Peak current of the drive (A), > 0.
+    current_rated : float
+        Continuous (rated) current (A), > 0; reported, not enforced.
+    friction_coulomb : float
+        Coulomb friction of motor and gear referred to the joint (N·m), >= 0.
+    friction_viscous : float
+        Viscous friction referred to the joint (N·m·s/rad), >= 0.
+    gear_stiffness : float
+        Torsional stiffness of the gear at the joint (N·m/rad), > 0.
+    gear_damping : float
+        Structural damping of the gear at the joint (N·m·s/rad), >= 0.
+    backlash : float
+        Total backlash of the gear at the joint (rad), >= 0.
+    """
+
+    resistance: float = 1.16
+    inductance: float = 0.33e-3
+    torque_constant: float = 60.3e-3
+    back_emf_constant: float = 60.3e-3
+    rotor_inertia: float = 142e-7
+    gear_ratio: float = 160.0
+    gear_efficiency: float = 0.75
+    voltage_max: float = 48.0
+    current_max: float = 12.0
+    current_rated: float = 3.2
+    friction_coulomb: float = 0.8
+    friction_viscous: float = 0.5
+    gear_stiffness: float = 2.5e4
+    gear_damping: float = 5.0
+    backlash: float = 0.0
+
+    def __post_init__(self):
+        for name in ("resistance", "inductance", "torque_constant", "back_emf_constant",
+                     "rotor_inertia", "gear_ratio", "gear_efficiency", "voltage_max",
+                     "current_max", "current_rated", "gear_stiffness"):
+            positive("MotorParameters", name, getattr(self, name))
+        for name in ("friction_coulomb", "friction_viscous", "gear_damping", "backlash"):
+            non_negative("MotorParameters", name, getattr(self, name))
+        if self.gear_efficiency > 1.0:
+            raise ValueError(f"MotorParameters: gear_efficiency = {self.gear_efficiency!r} "
+                             "must be <= 1")
+
+    @property
+    def torque_per_ampere(self) -> float:
+        """η N k_t, the joint torque per ampere (N·m/A)."""
+        return self.gear_efficiency * self.gear_ratio * self.torque_constant
+
+    @property
+    def back_emf_per_joint_speed(self) -> float:
+        """k_e N, the back-EMF per joint speed (V·s/rad)."""
+        return self.back_emf_constant * self.gear_ratio
+
+    @property
+    def reflected_inertia(self) -> float:
+        """J_m N², the rotor inertia seen at the joint (kg·m2)."""
+        return self.rotor_inertia * self.gear_ratio ** 2
+
+    @property
+    def electrical_time_constant(self) -> float:
+        """L / R (s)."""
+        return self.inductance / self.resistance
+
+    @property
+    def gear_natural_frequency(self) -> float:
+        """sqrt(stiffness / J_m N²), the rotor-on-gear mode with the joint held (rad/s)."""
+        return math.sqrt(self.gear_stiffness / self.reflected_inertia)
+
+    def stall_torque(self, voltage: float) -> float:
+        """Steady joint torque with the joint held (N·m), at a terminal voltage (V).
+
+        The current is V/R limited to the drive's peak current; the rotor is at rest, so
+        only static friction could act, and it is indeterminate: this is the value without
+        Coulomb friction.
+        """
+        current = max(-self.current_max, min(self.current_max, voltage / self.resistance))
+        return self.torque_per_ampere * current
+
+    def no_load_speed(self, voltage: float) -> float:
+        """Steady joint speed with no load torque (rad/s), at a terminal voltage > 0 (V).
+
+        Torque balance η N k_t (V - k_e N ω)/R = τ_c + b ω (current below the limit).
+        """
+        drive = self.torque_per_ampere * voltage / self.resistance - self.friction_coulomb
+        damping = (self.torque_per_ampere * self.back_emf_per_joint_speed / self.resistance
+                   + self.friction_viscous)
+        return max(0.0, drive / damping)
+
+    def as_dict(self) -> dict[str, float]:
+        """The parameters by name."""
+        return asdict(self)
+
+
+RE40_HD160 = MotorParameters()
+"""48 V, 150 W brushed DC servo (maxon RE 40 class) with a ratio-160 harmonic-drive-like gear."""
