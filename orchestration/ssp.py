@@ -81,14 +81,19 @@ def parse_connection(text: str) -> tuple[tuple[str, str], tuple[str, str]]:
 
 
 def component_fmus(scenario: dict, fmu_paths: dict[str, Path]) -> dict[str, Path]:
-    """Component name -> FMU path, from the components' ``fmu`` (a model identifier)."""
+    """Component name -> FMU path; a component's ``fmu`` is a model identifier among
+    ``fmu_paths`` or a path to a ``.fmu`` file."""
     resolved = {}
     for name, component in scenario["components"].items():
-        identifier = Path(str(component["fmu"])).name.removesuffix(".fmu")
-        if identifier not in fmu_paths:
-            raise ValueError(f"component {name}: fmu {component['fmu']!r} is not among the "
-                             f"built FMUs {sorted(fmu_paths)}")
-        resolved[name] = Path(fmu_paths[identifier])
+        fmu = str(component["fmu"])
+        identifier = Path(fmu).name.removesuffix(".fmu")
+        if fmu in fmu_paths or identifier in fmu_paths:
+            resolved[name] = Path(fmu_paths.get(fmu, fmu_paths.get(identifier)))
+        elif fmu.endswith(".fmu") and Path(fmu).is_file():
+            resolved[name] = Path(fmu)
+        else:
+            raise ValueError(f"component {name}: fmu {fmu!r} is neither a built FMU "
+                             f"{sorted(fmu_paths)} nor an .fmu file")
     return resolved
 
 
