@@ -48,6 +48,7 @@ UNIT_DEFINITIONS: dict[str, dict[str, float]] = {
     "m/s2": {"m": 1, "s": -2},
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
     "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
     "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
     "kg.m2": {"kg": 1, "m": 2},

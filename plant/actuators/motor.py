@@ -132,5 +132,24 @@ class MotorParameters:
         return asdict(self)
 
 
+# Unit and description of every MotorParameters field, for interfaces that declare them.
+MOTOR_PARAMETER_INFO: dict[str, tuple[str, str]] = {
+    "resistance": ("Ohm", "terminal resistance R"),
+    "inductance": ("H", "terminal inductance L"),
+    "torque_constant": ("N.m/A", "motor torque constant k_t"),
+    "back_emf_constant": ("V.s/rad", "motor back-EMF constant k_e"),
+    "rotor_inertia": ("kg.m2", "motor rotor inertia J_m (joint sees J_m N^2)"),
+    "gear_ratio": ("1", "gear ratio N (motor speed / joint speed)"),
+    "gear_efficiency": ("1", "gear efficiency eta (joint torque eta N k_t i)"),
+    "voltage_max": ("V", "supply voltage: terminal voltage limited to +-voltage_max"),
+    "current_max": ("A", "peak current limit of the drive"),
+    "current_rated": ("A", "rated continuous current (reported only)"),
+    "friction_coulomb": ("N.m", "Coulomb friction of motor and gear at the joint"),
+    "friction_viscous": ("N.m.s/rad", "viscous friction of motor and gear at the joint"),
+    "gear_stiffness": ("N.m/rad", "torsional stiffness of the gear at the joint"),
+    "gear_damping": ("N.m.s/rad", "structural damping of the gear at the joint"),
+    "backlash": ("rad", "total gear backlash at the joint"),
+}
+
 RE40_HD160 = MotorParameters()
 """48 V, 150 W brushed DC servo (maxon RE 40 class) with a ratio-160 harmonic-drive-like gear."""
