@@ -48,7 +48,8 @@ class ControllerOutput(NamedTuple):
     d_hat: float
     """Fuzzy disturbance estimate, rad/s² (0 for CSMC and boundary-layer)."""
     theta: tuple
-    """Fuzzy output centres θ (5 values, rad/s²; zeros for the non-adaptive laws)."""
+    """Fuzzy output centres θ that gave ``d_hat`` (the adaptation then advances them over
+    the sample); 5 values, rad/s², zeros for the non-adaptive laws."""
     singular: bool
     """The nominal model's coupling was lost this sample: torque held, no adaptation."""
     tau_demand: float
@@ -195,6 +196,7 @@ class SlidingController:
         brake2, brake3 = brake_commands(joint)
         e = q[joint - 1] - q_ref
         ed = qd[joint - 1] - qd_ref
+        theta = self._theta()
         try:
             f_hat, b_hat = self.nominal_model(joint, q, qd)
         except CouplingSingularityError:
@@ -207,9 +209,8 @@ class SlidingController:
                                                                b_hat, dt)
             singular = False
         tau1_cmd = tau_demand
-        self.output = ControllerOutput(tau1_cmd, brake2, brake3, s, e, q_ref, d_hat,
-                                       self._theta(), singular, tau_demand, saturated,
-                                       joint)
+        self.output = ControllerOutput(tau1_cmd, brake2, brake3, s, e, q_ref, d_hat, theta,
+                                       singular, tau_demand, saturated, joint)
         return self.output
 
     def preview(self, t, q1, q2, q3, qd1, qd2, qd3):

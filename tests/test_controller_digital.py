@@ -30,14 +30,15 @@ def test_tracking_modes_command_the_brakes_and_the_joint(mode, brakes):
 
 
 def test_singularity_holds_the_torque_and_raises_the_flag():
-    ctrl = SlidingController.from_parameters(law="afsc", mode=3)
+    ctrl = SlidingController.from_parameters(law="afsc", mode=3, ref_offset=1.5)
     first = ctrl.step(0.0, DT, 0.0, 0.0, Q3_SINGULAR - 0.3, 0.0, 0.0, 0.0)
-    assert not first.singular
-    theta = first.theta
+    assert not first.singular and not first.saturated
+    theta = list(ctrl.law.theta)
+    assert theta != list(first.theta)  # the first sample adapted
     out = ctrl.step(DT, DT, 0.0, 0.0, Q3_SINGULAR, 0.0, 0.0, 0.0)
     assert out.singular
     assert out.tau1_cmd == first.tau1_cmd  # held, no division by m31 ~ 0
-    assert out.theta == theta  # no adaptation while the loop gain is unknown
+    assert ctrl.law.theta == theta  # no adaptation while the loop gain is unknown
     assert math.isfinite(out.S) and math.isfinite(out.d_hat)
     out = ctrl.step(2 * DT, DT, 0.0, 0.0, Q3_SINGULAR - 0.3, 0.0, 0.0, 0.0)
     assert not out.singular

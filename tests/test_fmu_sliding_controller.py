@@ -1,0 +1,165 @@
+"""The SlidingController FMU: interface, validation, stepping, state, error text."""
+
+import math
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+
+from controller.digital import SlidingController as Core
+from fmus.build import ModelSource, build_fmu
+from orchestration.fmi import FmuLogger
+
+MODEL = ModelSource(Path(__file__).parents[1] / "fmus" / "models" / "sliding_controller")
+PARAMETERS = {"law", "mode", "lambda_s", "K", "phi", "gamma", "k_robust", "tau_max", "l1",
+              "l2", "l3", "m1", "m2", "m3", "g", "inclination", "ref_amplitude",
+              "ref_frequency", "ref_offset", "target_q1", "target_q2", "target_q3",
+              *(f"{p}_{i}" for p in ("theta0", "mf_center", "mf_width") for i in range(1, 6))}
+INPUTS = {"q1", "q2", "q3", "qd1", "qd2", "qd3"}
+OUTPUTS = {"tau1_cmd", "brake2_cmd", "brake3_cmd", "S", "e", "q_ref", "d_hat", "singular",
+           *(f"theta_{i}" for i in range(1, 6))}
+OUT_NAMES = ["tau1_cmd", "brake2_cmd", "brake3_cmd", "S", "e", "q_ref", "d_hat",
+             "theta_1", "theta_2", "theta_3", "theta_4", "theta_5"]
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    return build_fmu(MODEL, tmp_path_factory.mktemp("fmus"))
+
+
+@pytest.fixture(scope="module")
+def unzipped(fmu):
+    return extract(str(fmu))
+
+
+class Instance:
+    """One instance with logging on, and name-based access."""
+
+    def __init__(self, fmu, unzipped, name="ctrl"):
+        md = read_model_description(str(fmu))
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.logger = FmuLogger()
+        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                               modelIdentifier=md.coSimulation.modelIdentifier,
+                               instanceName=name)
+        self.slave.instantiate(loggingOn=True, callbacks=self.logger.callbacks)
+
+    def start(self, reals=None, integers=None):
+        self.slave.setupExperiment(startTime=0.0)
+        self.slave.enterInitializationMode()
+        self.set(reals or {}, integers or {})
+        self.slave.exitInitializationMode()
+
+    def set(self, reals, integers=None):
+        if reals:
+            self.slave.setReal([self.vr[n] for n in reals], list(reals.values()))
+        if integers:
+            self.slave.setInteger([self.vr[n] for n in integers], list(integers.values()))
+
+    def outputs(self):
+        values = self.slave.getReal([self.vr[n] for n in OUT_NAMES])
+        return values + self.slave.getInteger([self.vr["singular"]])
+
+    def free(self):
+        self.slave.terminate()
+        self.slave.freeInstance()
+
+
+def _measurement(k):
+    return {"q1": 0.01 * k, "q2": 0.0, "q3": 1.0 - 0.002 * k, "qd1": 0.1, "qd2": 0.0,
+            "qd3": -0.4}
+
+
+def test_variables_are_exactly_the_conventions(fmu):
+    md = read_model_description(str(fmu))
+    by_causality = {}
+    for v in md.modelVariables:
+        by_causality.setdefault(v.causality, set()).add(v.name)
+    assert by_causality == {"parameter": PARAMETERS, "input": INPUTS, "output": OUTPUTS}
+    types = {v.name: v.type for v in md.modelVariables}
+    assert types["law"] == types["mode"] == types["singular"] == "Integer"
+    units = {v.name: v.unit for v in md.modelVariables}
+    assert units["tau1_cmd"] == "N.m" and units["S"] == "rad/s" and units["qd3"] == "rad/s"
+    assert float(md.defaultExperiment.stepSize) == pytest.approx(0.01)
+
+
+def test_validates_without_problems(fmu):
+    assert validate_fmu(str(fmu)) == []
+
+
+def test_fmpy_steps_it_like_the_core(fmu, unzipped):
+    inst = Instance(fmu, unzipped)
+    inst.start({"gamma": 3.0})
+    core = Core.from_parameters(law="afsc", mode=3, gamma=3.0)
+    for k in range(200):
+        meas = _measurement(k)
+        inst.set(meas)
+        inst.slave.doStep(k * DT, DT)
+        out = core.step(k * DT, DT, *meas.values())
+        expected = [getattr(out, n) for n in OUT_NAMES[:7]] + list(out.theta)
+        assert inst.outputs() == expected + [int(out.singular)]
+    inst.free()
+
+
+def test_outputs_at_initialisation_are_the_first_sample(fmu, unzipped):
+    inst = Instance(fmu, unzipped)
+    inst.start()
+    init = inst.outputs()
+    inst.slave.doStep(0.0, DT)  # inputs unchanged: the same sample, now committed
+    assert inst.outputs() == init
+    assert init[0] != 0.0  # the 1 rad start error gives a torque
+    inst.free()
+
+
+def test_fmu_state_round_trips_theta_and_supervisor(fmu, unzipped):
+    inst = Instance(fmu, unzipped)
+    inst.start({"gamma": 5.0}, {"mode": 0})
+    for k in range(100):
+        inst.set(_measurement(k))
+        inst.slave.doStep(k * DT, DT)
+    state = inst.slave.getFMUstate()
+    serialized = inst.slave.serializeFMUstate(state)
+
+    def continuation():
+        rows = []
+        for k in range(100, 150):
+            inst.set(_measurement(k))
+            inst.slave.doStep(k * DT, DT)
+            rows.append(inst.outputs())
+        return rows
+
+    first = continuation()
+    assert first[-1][7:12] != first[0][7:12]  # θ moved, so a lost θ would show
+    inst.slave.setFMUstate(state)
+    assert continuation() == first
+    inst.slave.setFMUstate(inst.slave.deSerializeFMUstate(serialized))
+    assert continuation() == first
+    inst.slave.freeFMUstate(state)
+    inst.free()
+
+
+@pytest.mark.parametrize("reals, integers, when, name", [
+    ({"q2": math.nan}, {}, "step", "q2"),
+    ({"qd1": math.nan}, {}, "init", "qd1"),
+    ({"gamma": 0.0}, {}, "init", "gamma"),
+    ({"gamma": -0.07}, {}, "init", "gamma"),
+    ({"lambda_s": -1.0}, {}, "init", "lambda_s"),
+    ({}, {"law": 7}, "init", "law"),
+    ({}, {"mode": 5}, "init", "mode"),
+])
+def test_bad_input_gives_an_fmi_error_naming_the_variable(fmu, unzipped, reals, integers,
+                                                          when, name):
+    inst = Instance(fmu, unzipped, name="bad")
+    inst.slave.setupExperiment(startTime=0.0)
+    inst.slave.enterInitializationMode()
+    with pytest.raises(Exception, match="status 4"):
+        if when == "init":
+            inst.set(reals, integers)
+        inst.slave.exitInitializationMode()
+        inst.set(reals, integers)
+        inst.slave.doStep(0.0, DT)
+    assert name in inst.logger.text()
+    inst.free()
