@@ -33,6 +33,8 @@ CSV_NAME = "sweep.csv"
 JSON_NAME = "sweep.json"
 FIGURES_DIR = "figures"
 DEFAULT_RETRIES = 2
+# Varied like a parameter, it changes the base scenario instead of overriding a variable.
+SCENARIO_PARAMETER = "scenario"
 DISTRIBUTIONS = {
     "uniform": ("low", "high"),
     "normal": ("mean", "std"),
@@ -61,8 +63,10 @@ class Sweep:
     ----------
     name : str
         Sweep name (file stem unless given).
-    scenario : str
-        Base scenario: a name known to ``load_scenario`` or an absolute path.
+    scenario : str or None
+        Base scenario as written: a name known to ``load_scenario``, or a path ending in
+        ``.toml`` relative to ``base_dir``. ``None`` when ``scenario`` is itself a varied
+        parameter (each run names its base).
     metrics : tuple of str
         Metric names (dotted for nested windows, e.g. ``after.rms_error``).
     fixed : tuple of str
@@ -90,10 +94,12 @@ class Sweep:
     description : str
     source : str or None
         The sweep file, when it came from one.
+    base_dir : str
+        Folder that relative scenario paths are relative to (the sweep file's).
     """
 
     name: str
-    scenario: str
+    scenario: str | None
     metrics: tuple[str, ...]
     fixed: tuple[str, ...] = ()
     grid: dict = field(default_factory=dict)
@@ -108,6 +114,12 @@ class Sweep:
     retries: int = DEFAULT_RETRIES
     description: str = ""
     source: str | None = None
+    base_dir: str = "."
+
+    def base_scenario(self, parameters: dict) -> str:
+        """The base scenario of a run, as ``load_scenario`` takes it."""
+        base = str(parameters.get(SCENARIO_PARAMETER, self.scenario))
+        return str(Path(self.base_dir) / base) if base.endswith(".toml") else base
 
     @property
     def parameters(self) -> list[str]:
@@ -138,10 +150,11 @@ class RunSpec:
     parameters: dict
     group: str
 
-    def overrides(self, sweep: Sweep) -> tuple[str, ...]:
-        """The fixed overrides, then this run's, as ``key=value`` strings."""
-        return (*sweep.fixed,
-                *(f"{name}={format_value(value)}" for name, value in self.parameters.items()))
+    def overrides(self, sweep: Sweep) -> list:
+        """The fixed overrides (strings), then this run's ``(key, value)`` pairs (the base
+        scenario left out)."""
+        return [*sweep.fixed, *((k, v) for k, v in self.parameters.items()
+                                if k != SCENARIO_PARAMETER)]
 
 
 @dataclass
@@ -213,14 +226,13 @@ def sweep_from_table(table: dict, name: str = "sweep", base_dir: Path | None = N
     """Validate a parsed sweep table (the content of a sweep file) into a :class:`Sweep`.
 
     A ``scenario`` ending in ``.toml`` is a path, relative to ``base_dir``; anything else is
-    a scenario name.
+    a scenario name. ``scenario`` may also be varied like a parameter (e.g. one base per
+    controller), and is then not required at the top.
     """
     unknown = sorted(set(table) - TOP_LEVEL_KEYS)
     if unknown:
         raise SweepFileError(f"unknown key(s) {unknown}; allowed: {sorted(TOP_LEVEL_KEYS)}")
-    scenario = _require(table, "scenario", str)
-    if scenario.endswith(".toml"):
-        scenario = str((Path(base_dir or ".") / scenario).resolve())
+    scenario = table.get("scenario")
     metrics = _string_list(table, "metrics", required=True)
     if not metrics:
         raise SweepFileError("'metrics' is empty; name at least one metric")
@@ -246,12 +258,21 @@ def sweep_from_table(table: dict, name: str = "sweep", base_dir: Path | None = N
     seed = _integer(table, "seed", 0)
     retries = _integer(table, "retries", DEFAULT_RETRIES, minimum=0)
     repetitions, repetition_parameter, first = _repetitions(table.get("repetitions"))
+    varied = [*_flatten(_table(table, "grid"), leaf=_is_range),
+              *_flatten(_table(table, "list")), *_table(table, "random")]
+    if scenario is None and SCENARIO_PARAMETER not in varied:
+        raise SweepFileError("missing required key 'scenario' (the base scenario: a name "
+                             "or a .toml path), and 'scenario' is not a varied parameter")
+    if scenario is not None and not isinstance(scenario, str):
+        raise SweepFileError(f"'scenario' must be a string, got {scenario!r}")
+    if scenario is not None and SCENARIO_PARAMETER in varied:
+        raise SweepFileError("'scenario' is both given at the top and varied")
     sweep = Sweep(name=str(table.get("name", name)), scenario=scenario,
                   metrics=tuple(metrics), fixed=tuple(fixed), grid=grid, zipped=zipped,
                   random=random, draws=draws or 0, seed=seed, repetitions=repetitions,
                   repetition_parameter=repetition_parameter, first_repetition_value=first,
                   retries=retries, description=str(table.get("description", "")),
-                  source=source)
+                  source=source, base_dir=str(Path(base_dir or ".").resolve()))
     names = [*grid, *zipped, *random]
     if repetition_parameter is not None:
         names.append(repetition_parameter)
@@ -268,15 +289,6 @@ def sweep_from_table(table: dict, name: str = "sweep", base_dir: Path | None = N
         raise SweepFileError(f"'group' = {group!r} is not a varied parameter; varied: {names}")
     sweep.group = group
     return sweep
-
-
-def _require(table, key, kind):
-    if key not in table:
-        raise SweepFileError(f"missing required key {key!r}")
-    value = table[key]
-    if not isinstance(value, kind):
-        raise SweepFileError(f"{key!r} must be a {kind.__name__}, got {value!r}")
-    return value
 
 
 def _string_list(table, key, required=False):
@@ -710,10 +722,57 @@ def _failed_outcome(spec: RunSpec, error: str) -> dict:
             "wall_time_s": math.nan}
 
 
-def _resolve(sweep: Sweep, spec: RunSpec):
-    from orchestration.scenario import load_scenario
+def _event_override(key: str):
+    """``events.<i>.time`` -> (i, "time"), ``events.<i>.<component>.<variable>`` ->
+    (i, "component.variable"); None for any other key."""
+    parts = key.split(".")
+    if parts[0] != "events" or len(parts) not in (3, 4) or not parts[1].isdigit():
+        return None
+    if len(parts) == 3 and parts[2] != "time":
+        return None
+    return int(parts[1]), ".".join(parts[2:])
 
-    return load_scenario(sweep.scenario, overrides=list(spec.overrides(sweep)))
+
+def resolve_scenario(base: str, overrides) -> object:
+    """Load the base scenario with overrides, including the event ones the scenario
+    loader has no syntax for: ``events.<i>.time`` (s) and
+    ``events.<i>.<component>.<variable>`` (a value the i-th event sets, events in time
+    order), e.g. ``events.0.plant.payload_mass`` for the payload after the change.
+
+    Raises
+    ------
+    ValueError
+        From the loader, or for an event index or variable the scenario does not have.
+    """
+    from orchestration.scenario import Scenario, load_scenario, parse_override
+
+    plain, events = [], []
+    for item in overrides:
+        key, value = parse_override(item)
+        target = _event_override(key)
+        (plain if target is None else events).append((key, value) if target is None
+                                                     else (key, target, value))
+    scenario = load_scenario(base, overrides=plain)
+    if not events:
+        return scenario
+    data = scenario.to_dict()
+    for key, (index, field_name), value in events:
+        if index >= len(data["events"]):
+            raise ValueError(f"override {key}: the scenario has {len(data['events'])} "
+                             "event(s), numbered from 0 in time order")
+        event = data["events"][index]
+        if field_name == "time":
+            event["time"] = value
+        elif field_name in event["set"]:
+            event["set"][field_name] = value
+        else:
+            raise ValueError(f"override {key}: event {index} (t = {event['time']} s) sets "
+                             f"{sorted(event['set'])}, not {field_name!r}")
+    return Scenario.from_dict(data, source=scenario.source)
+
+
+def _resolve(sweep: Sweep, spec: RunSpec):
+    return resolve_scenario(sweep.base_scenario(spec.parameters), spec.overrides(sweep))
 
 
 def _versions() -> dict:

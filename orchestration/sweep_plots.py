@@ -24,9 +24,12 @@ def _file_stem(name: str) -> str:
 
 
 def plotted_parameters(sweep: Sweep) -> list[str]:
-    """Parameters figures are drawn against: every varied one but the group and the
-    repetition seed; the group itself when nothing else varies."""
-    names = [p for p in sweep.parameters if p not in (sweep.group, sweep.repetition_parameter)]
+    """Parameters figures are drawn against: every varied one but the group, the
+    repetition seed and the [list] parameters after the first (they move in lockstep with
+    it); the group itself when nothing else varies."""
+    lockstep = list(sweep.zipped)[1:]
+    names = [p for p in sweep.parameters
+             if p not in (sweep.group, sweep.repetition_parameter, *lockstep)]
     return names or ([sweep.group] if sweep.group else [])
 
 
