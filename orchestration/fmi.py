@@ -1,15 +1,38 @@
-"""Thin, explicit helpers over fmpy's FMI 2.0 co-simulation calls."""
+"""Thin, explicit helpers over fmpy's FMI 2.0 co-simulation calls.
+
+An FMU file is hashed, unzipped and its model description read once per process (cached
+by path, size and modification time), so many runs in one process reuse them.
+:class:`FmuInstance` is one instantiated FMU with its logger and the raw ctypes FMI
+functions the master's loop calls directly.
+"""
 
 from __future__ import annotations
 
+import atexit
+import hashlib
+import os
+import shutil
 from ctypes import byref
+from functools import lru_cache
+from pathlib import Path
 
+from fmpy import extract, read_model_description
 from fmpy.fmi1 import calloc, free
-from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
+                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE)
 from fmpy.logging import addLoggerProxy
 
 FMI2_STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
+FMI2_WARNING = 1
+FMI2_FATAL = 4
+
+
+def status_name(status: int) -> str:
+    """``"fmi2Error"`` for 3, and so on."""
+    if 0 <= status < len(FMI2_STATUS):
+        return "fmi2" + FMI2_STATUS[status].capitalize()
+    return f"status {status}"
 
 
 class FmuLogger:
@@ -38,3 +61,140 @@ class FmuLogger:
     def text(self) -> str:
         """All messages so far, one per line: ``instance [status] message``."""
         return "\n".join(f"{inst} [{status}] {msg}" for inst, status, _cat, msg in self.messages)
+
+
+def _file_key(path) -> tuple[str, int, int]:
+    path = Path(path).resolve()
+    stat = path.stat()
+    return str(path), stat.st_size, stat.st_mtime_ns
+
+
+@lru_cache(maxsize=None)
+def _sha256(key: tuple[str, int, int]) -> str:
+    return hashlib.sha256(Path(key[0]).read_bytes()).hexdigest()
+
+
+def fmu_sha256(path) -> str:
+    """SHA-256 of an FMU file (computed once per file version and process)."""
+    return _sha256(_file_key(path))
+
+
+@lru_cache(maxsize=None)
+def _extracted(sha256: str, path: str) -> str:
+    folder = extract(path)
+    atexit.register(shutil.rmtree, folder, True)
+    return folder
+
+
+@lru_cache(maxsize=None)
+def _model_description(sha256: str, path: str):
+    return read_model_description(path, validate=False)
+
+
+def model_description(path):
+    """The FMU's model description (read once per file version and process)."""
+    return _model_description(fmu_sha256(path), str(Path(path).resolve()))
+
+
+def unit_of(variable) -> str:
+    """A variable's unit string ("" when it has none)."""
+    if variable.unit:
+        return variable.unit
+    declared = getattr(variable, "declaredType", None)
+    return (declared.unit or "") if declared is not None else ""
+
+
+class FmuInstance:
+    """One instantiated co-simulation FMU, logging on.
+
+    Parameters
+    ----------
+    path : path
+        The ``.fmu`` file (unzipped once per process and reused).
+    name : str
+        Instance name (the scenario's component name).
+
+    Attributes
+    ----------
+    variables : dict
+        Name -> fmpy ``ScalarVariable``.
+    component : c_void_p
+        The FMI instance pointer, argument of the raw functions below.
+    set_real, get_real, do_step, set_integer, get_integer, set_boolean
+        The raw ctypes FMI functions; they return the FMI status as an int.
+    """
+
+    def __init__(self, path, name: str):
+        self.path = Path(path).resolve()
+        self.name = name
+        self.sha256 = fmu_sha256(self.path)
+        self.description = _model_description(self.sha256, str(self.path))
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        unzipped = _extracted(self.sha256, str(self.path))
+        self.logger = FmuLogger()
+        self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=unzipped,
+                               modelIdentifier=self.description.coSimulation.modelIdentifier,
+                               instanceName=name)
+        functions = self.slave._functions  # the raw ctypes functions, no Python wrapper
+        self.set_real = functions["fmi2SetReal"]
+        self.get_real = functions["fmi2GetReal"]
+        self.do_step = functions["fmi2DoStep"]
+        self.set_integer = functions["fmi2SetInteger"]
+        self.get_integer = functions["fmi2GetInteger"]
+        self.set_boolean = functions["fmi2SetBoolean"]
+        self.get_boolean = functions["fmi2GetBoolean"]
+        self.component = None
+        self.initialized = False
+        self.fatal = False
+
+    def instantiate(self) -> None:
+        """``fmi2Instantiate`` with logging on."""
+        self.slave.instantiate(loggingOn=True, callbacks=self.logger.callbacks)
+        self.component = self.slave.component
+
+    def set_values(self, values: dict) -> None:
+        """Set variables by name (Real, Integer or Boolean), converting the values."""
+        groups = {"Real": ([], []), "Integer": ([], []), "Boolean": ([], [])}
+        for name, value in values.items():
+            variable = self.variables[name]
+            refs, vals = groups[variable.type]
+            refs.append(variable.valueReference)
+            vals.append(value)
+        if groups["Real"][0]:
+            self.slave.setReal(*groups["Real"])
+        if groups["Integer"][0]:
+            self.slave.setInteger(*groups["Integer"])
+        if groups["Boolean"][0]:
+            self.slave.setBoolean(*groups["Boolean"])
+
+    def log_text(self) -> str:
+        """The FMU's own log messages so far."""
+        return self.logger.text()
+
+    def close(self) -> None:
+        """Terminate (unless the FMU reported fmi2Fatal) and free the instance; never
+        raises, so every instance of a failed run gets freed."""
+        if self.component is None:
+            return
+        if self.initialized and not self.fatal:
+            try:
+                self.slave.terminate()
+            except Exception:  # noqa: BLE001 - an FMU failing to terminate is still freed
+                pass
+        try:
+            self.slave.freeInstance()
+        except Exception:  # noqa: BLE001
+            pass
+        self.component = None
+
+
+def check_fmu_file(path) -> Path:
+    """``path`` as a Path, or ``FileNotFoundError`` naming it."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"FMU {path} not found")
+    return path
+
+
+__all__ = ["FMI2_STATUS", "FmuInstance", "FmuLogger", "check_fmu_file", "fmu_sha256",
+           "model_description", "status_name", "unit_of", "os"]

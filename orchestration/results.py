@@ -1,0 +1,161 @@
+"""The result of a co-simulation run, and writing it to an output folder.
+
+A run folder holds ``results.csv`` (time and every recorded signal), ``run.json`` (the
+resolved scenario, units, FMU checksums, package versions, wall time, status, error) and
+whatever the extra writers add (metrics, figures). Every file is written whole to a
+temporary name and renamed, so a reader never sees half a file. A failed run writes the
+samples it has, and ``run.json`` says ``"status": "failed"`` and until when they go.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import platform
+import sys
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+RESULTS_FILE = "results.csv"
+RUN_FILE = "run.json"
+PACKAGES = ("passive-arm", "numpy", "fmpy", "pythonfmu", "control", "scipy", "matplotlib")
+
+
+@dataclass
+class RunResult:
+    """What a run gives.
+
+    Attributes
+    ----------
+    time : ndarray
+        Sample times (s).
+    signals : dict
+        "component.variable" -> ndarray of samples, in record order.
+    units : dict
+        Signal name -> unit string from the model description ("" when none).
+    status : {"ok", "failed"}
+    error : str or None
+        Why a failed run failed: component, FMI call, status and the FMU's own log text.
+    wall_time_s : float
+        Wall time of the co-simulation (instantiation to termination).
+    scenario : dict
+        The resolved scenario (``Scenario.to_dict()``).
+    fmu_checksums : dict
+        FMU model identifier -> SHA-256 of the ``.fmu`` file.
+    steps_done : int
+        Base communication steps completed.
+    timing : dict or None
+        With ``run(..., profile=True)``: seconds spent in each component's FMI calls.
+    """
+
+    time: np.ndarray
+    signals: dict
+    units: dict
+    status: str
+    error: str | None
+    wall_time_s: float
+    scenario: dict
+    fmu_checksums: dict
+    steps_done: int = 0
+    timing: dict | None = field(default=None)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+
+def package_versions() -> dict:
+    """Versions of Python and of the packages a run depends on."""
+    versions = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def write_whole(path: Path, data: bytes | str) -> Path:
+    """Write ``data`` to a temporary name next to ``path`` and rename it into place."""
+    path = Path(path)
+    partial = path.with_name(f".{path.name}.partial")
+    with open(partial, "wb") as stream:
+        stream.write(data.encode() if isinstance(data, str) else data)
+        stream.flush()
+        os.fsync(stream.fileno())
+    partial.replace(path)
+    return path
+
+
+def results_csv(result: RunResult) -> str:
+    """``results.csv`` text: a header ``time,<signals>`` and one row per sample, full
+    precision (``%.17g``)."""
+    names = list(result.signals)
+    columns = [np.asarray(result.time, float)] + [np.asarray(result.signals[n], float)
+                                                  for n in names]
+    table = np.column_stack(columns) if columns[0].size else np.empty((0, len(columns)))
+    stream = io.StringIO()
+    stream.write(",".join(["time", *names]) + "\n")
+    np.savetxt(stream, table, fmt="%.17g", delimiter=",")
+    return stream.getvalue()
+
+
+def read_results_csv(path) -> tuple[np.ndarray, dict]:
+    """Read a ``results.csv`` back: ``(time, signals)``."""
+    path = Path(path)
+    with open(path) as stream:
+        names = stream.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.size == 0:
+        data = np.empty((0, len(names)))
+    return data[:, 0], {n: data[:, i] for i, n in enumerate(names) if i > 0}
+
+
+def run_record(result: RunResult) -> dict:
+    """The content of ``run.json``."""
+    end = float(result.time[-1]) if len(result.time) else None
+    record = {"status": result.status, "error": result.error,
+              "wall_time_s": result.wall_time_s, "steps_done": result.steps_done,
+              "samples": int(len(result.time)), "end_time_s": end,
+              "scenario": result.scenario, "units": result.units,
+              "fmu_checksums": result.fmu_checksums, "packages": package_versions(),
+              "platform": f"{platform.system()} {platform.machine()}",
+              "command": " ".join(sys.argv)}
+    if result.status != "ok":
+        record["partial_results"] = (
+            f"the run failed: {RESULTS_FILE} holds only the samples recorded before the "
+            f"failure ({len(result.time)} samples, up to t = {end} s)"
+            if end is not None else f"the run failed before the first sample; "
+            f"{RESULTS_FILE} has no rows")
+    if result.timing is not None:
+        record["timing"] = result.timing
+    return record
+
+
+def write_run(result: RunResult, out_dir, extra_writers=()) -> Path:
+    """Write a run's files into ``out_dir`` (created if needed).
+
+    Parameters
+    ----------
+    result : RunResult
+    out_dir : path
+    extra_writers : iterable of callables
+        Each called as ``writer(result, out_dir)`` after the run's own files, for metrics
+        and figures. Writers of a failed run are called too; they may skip it.
+
+    Returns
+    -------
+    Path
+        ``out_dir``.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_whole(out_dir / RESULTS_FILE, results_csv(result))
+    write_whole(out_dir / RUN_FILE, json.dumps(run_record(result), indent=1, default=str))
+    for writer in extra_writers:
+        writer(result, out_dir)
+    return out_dir
