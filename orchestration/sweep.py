@@ -20,6 +20,7 @@ import io
 import itertools
 import json
 import math
+import os
 import sys
 import time
 import tomllib
@@ -923,3 +924,65 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
     return SweepSummary(runs=len(rows), failed=n_failed, executed=executed,
                         wall_time_s=wall_s, runs_per_minute=rate, out_dir=out_dir,
                         table=format_summary(sweep, summary))
+
+
+# --------------------------------------------------------------------------- command line
+
+DEFAULT_OUT_ROOT = Path("passive-arm-out/sweeps")
+DEFAULT_FMU_DIR = Path("passive-arm-out/fmus")
+
+
+def add_parser(subparsers) -> None:
+    """Register ``passive-arm sweep`` on an argparse subparsers object."""
+    parser = subparsers.add_parser(
+        "sweep", help="run a parameter sweep / Monte Carlo study on Dask",
+        description="Run every co-simulation of a sweep file as a Dask task; write "
+                    "sweep.csv (a row per run, as runs finish), sweep.json and figures.")
+    parser.add_argument("sweep_file", help="sweep TOML file, or the name of a shipped sweep")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                       help="worker processes of the embedded local cluster "
+                            "(default: one per core)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="submit to an existing Dask scheduler instead")
+    parser.add_argument("--out", type=Path, default=None,
+                        help=f"output folder (default {DEFAULT_OUT_ROOT}/<sweep name>)")
+    parser.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
+                        help=f"FMU build folder, built once if stale (default "
+                             f"{DEFAULT_FMU_DIR})")
+    parser.add_argument("--resume", action="store_true",
+                        help="complete an existing sweep.csv, skipping its runs")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+    parser.set_defaults(func=command)
+
+
+def command(args) -> int:
+    """``passive-arm sweep``: run it, print the summary table; 1 if every run failed."""
+    sweep = load_sweep(args.sweep_file)
+    out_dir = args.out if args.out is not None else DEFAULT_OUT_ROOT / sweep.name
+    summary = run_sweep(sweep, out_dir, workers=args.workers, scheduler=args.scheduler,
+                        resume=args.resume, progress=not args.quiet, fmu_dir=args.fmu_dir)
+    print(summary.table)
+    print(f"{summary.runs} runs ({summary.executed} executed, {summary.failed} failed) in "
+          f"{summary.wall_time_s:.1f} s, {summary.runs_per_minute:.1f} runs/min; results in "
+          f"{out_dir}")
+    if summary.runs and summary.failed == summary.runs:
+        first = next(row["error"] for row in read_rows(out_dir / CSV_NAME))
+        print(f"error: all {summary.runs} runs failed; first error: {first}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``sweep`` alone (``python -m orchestration.sweep``)."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="passive-arm")
+    add_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
