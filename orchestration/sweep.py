@@ -34,6 +34,8 @@ CSV_NAME = "sweep.csv"
 JSON_NAME = "sweep.json"
 FIGURES_DIR = "figures"
 DEFAULT_RETRIES = 2
+# sweep.csv columns that are not parameters or metrics.
+RESERVED_COLUMNS = ("run_id", "group", "repetition", "status", "error", "wall_time_s")
 # Varied like a parameter, it changes the base scenario instead of overriding a variable.
 SCENARIO_PARAMETER = "scenario"
 DISTRIBUTIONS = {
@@ -259,37 +261,32 @@ def sweep_from_table(table: dict, name: str = "sweep", base_dir: Path | None = N
     seed = _integer(table, "seed", 0)
     retries = _integer(table, "retries", DEFAULT_RETRIES, minimum=0)
     repetitions, repetition_parameter, first = _repetitions(table.get("repetitions"))
-    varied = [*_flatten(_table(table, "grid"), leaf=_is_range),
-              *_flatten(_table(table, "list")), *_table(table, "random")]
-    if scenario is None and SCENARIO_PARAMETER not in varied:
+    names = [*grid, *zipped, *random]
+    if scenario is None and SCENARIO_PARAMETER not in names:
         raise SweepFileError("missing required key 'scenario' (the base scenario: a name "
                              "or a .toml path), and 'scenario' is not a varied parameter")
     if scenario is not None and not isinstance(scenario, str):
         raise SweepFileError(f"'scenario' must be a string, got {scenario!r}")
-    if scenario is not None and SCENARIO_PARAMETER in varied:
+    if scenario is not None and SCENARIO_PARAMETER in names:
         raise SweepFileError("'scenario' is both given at the top and varied")
-    sweep = Sweep(name=str(table.get("name", name)), scenario=scenario,
-                  metrics=tuple(metrics), fixed=tuple(fixed), grid=grid, zipped=zipped,
-                  random=random, draws=draws or 0, seed=seed, repetitions=repetitions,
-                  repetition_parameter=repetition_parameter, first_repetition_value=first,
-                  retries=retries, description=str(table.get("description", "")),
-                  source=source, base_dir=str(Path(base_dir or ".").resolve()))
-    names = [*grid, *zipped, *random]
     if repetition_parameter is not None:
         names.append(repetition_parameter)
-    for key in set(names):
+    for key in names:
         if names.count(key) > 1:
             raise SweepFileError(f"parameter {key!r} is varied in more than one place")
-    for key in names:
-        if key in {"run_id", "group", "repetition", "status", "error", "wall_time_s"}:
+        if key in RESERVED_COLUMNS:
             raise SweepFileError(f"parameter {key!r} clashes with a sweep.csv column")
         if key in metrics:
             raise SweepFileError(f"{key!r} is both a parameter and a metric")
     group = table.get("group")
     if group is not None and group not in names:
         raise SweepFileError(f"'group' = {group!r} is not a varied parameter; varied: {names}")
-    sweep.group = group
-    return sweep
+    return Sweep(name=str(table.get("name", name)), scenario=scenario,
+                 metrics=tuple(metrics), fixed=tuple(fixed), grid=grid, zipped=zipped,
+                 random=random, draws=draws or 0, seed=seed, repetitions=repetitions,
+                 repetition_parameter=repetition_parameter, first_repetition_value=first,
+                 group=group, retries=retries, description=str(table.get("description", "")),
+                 source=source, base_dir=str(Path(base_dir or ".").resolve()))
 
 
 def _string_list(table, key, required=False):
@@ -530,12 +527,12 @@ def _open_results(path: Path, columns: list[str], resume: bool):
         raise FileExistsError(f"{path} exists; pass resume=True (--resume) to complete it, "
                               "or choose another output folder")
     done = set()
-    if path.exists() and path.stat().st_size:
-        data = path.read_bytes()
-        if not data.endswith(b"\n"):
-            # Killed while writing a row: drop the partial row, keep the whole ones.
-            data = data[:data.rfind(b"\n") + 1]
-            path.write_bytes(data)
+    data = path.read_bytes() if path.exists() else b""
+    if not data.endswith(b"\n"):
+        # Killed while writing a row: drop the partial row, keep the whole ones.
+        data = data[:data.rfind(b"\n") + 1]
+        path.write_bytes(data)
+    if data:
         reader = csv.DictReader(io.StringIO(data.decode()))
         if reader.fieldnames != columns:
             raise ValueError(f"{path} has columns {reader.fieldnames}, this sweep writes "
@@ -543,7 +540,7 @@ def _open_results(path: Path, columns: list[str], resume: bool):
         done = {row["run_id"] for row in reader}
     handle = path.open("a", newline="")
     writer = csv.DictWriter(handle, fieldnames=columns, lineterminator="\n")
-    if not done and path.stat().st_size == 0:
+    if not data:
         writer.writeheader()
         handle.flush()
     return handle, writer, done

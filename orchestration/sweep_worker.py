@@ -125,7 +125,8 @@ def execute_run(request: RunRequest, fmu_source) -> dict:
     start = time.perf_counter()
     outcome = {"run_id": request.run_id, "status": "failed", "error": "", "metrics": {}}
     try:
-        result = run(request.scenario, fmu_source.resolve(), progress=False)
+        # The client built the FMUs once; a worker only reads them.
+        result = run(request.scenario, fmu_source.resolve(), progress=False, build=False)
         outcome["status"] = result.status
         outcome["error"] = result.error or ""
         if result.status == "ok":
