@@ -18,14 +18,16 @@ command clipped to ±V_max, and, where that voltage would drive |i| past ``curre
 within a substep, the drive lowers the voltage to the value that lands i exactly on the
 limit (cycle-by-cycle current limiting).
 
-Integration: each step is split into substeps h no longer than ``max_substep`` and
-0.1 / sqrt(k_g / J_m N²) (so the gear mode is resolved at any communication step). Over a
-substep V and omega_r are held, so the current equation is linear in i and is advanced by
-its exact exponential solution, i(h) = i∞ + (i - i∞) exp(-h R/L), i∞ = (V - k_e N ω_r)/R
-(L/R = 0.28 ms is far below the step: no stiffness problem). The rotor is advanced by
-semi-implicit Euler with the substep's mean current; Coulomb friction sticks the rotor
-(Karnopp) when it would reverse within a substep and the other torques are below τ_c.
-Between the arm's samples the joint moves as q + ω (t - t_k).
+Integration: each step is split into substeps of at most ``max_substep``. Over a substep
+the voltage, the joint speed ω (the joint moves as q + ω t), the Coulomb friction's sign
+and the contact state of the backlash are held; the model is then linear in
+x = (i, theta - q, omega_r) with constant inputs u = (V, ω, τ_offset), and is advanced by
+its exact discretisation x⁺ = Ad x + Bd u (matrix exponential, computed once per substep
+length and contact state; the mean current over the substep, for the electrical energy,
+comes from the same exponential). The electrical time constant L/R = 0.28 ms and the
+rotor-on-gear mode (262 rad/s) thus need no small substeps; the substeps only resolve the
+non-linearities. Coulomb friction sticks the rotor (Karnopp) when the other torques are
+below τ_c at rest, and stops it at zero instead of reversing within a substep.
 
 Outputs: ``tau`` and ``current`` at the end of the step; ``voltage`` the mean terminal
 voltage and ``power`` the mean electrical power V i over the step (so ∫ P dt is the sum of
@@ -36,12 +38,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+from scipy.linalg import expm
+
 from plant.actuators.base import Actuator, positive
 from plant.actuators.motor import RE40_HD160, MotorParameters
-
-# Phase of the rotor-on-gear mode per substep: at 0.1 rad semi-implicit Euler's frequency
-# error is (0.1)²/24 = 0.04 %.
-GEAR_MODE_RAD_PER_SUBSTEP = 0.1
 
 
 class DCMotor(Actuator):
@@ -55,14 +56,11 @@ class DCMotor(Actuator):
         Longest internal substep (s), > 0.
     """
 
-    def __init__(self, motor: MotorParameters = RE40_HD160, max_substep: float = 2.5e-4):
+    def __init__(self, motor: MotorParameters = RE40_HD160, max_substep: float = 5e-4):
         super().__init__()
         self.motor = motor
-        self.max_substep = min(positive("DCMotor", "max_substep", max_substep),
-                               GEAR_MODE_RAD_PER_SUBSTEP / motor.gear_natural_frequency)
-        m = motor
-        self._r_over_l = m.resistance / m.inductance
-        self._substeps_cache: dict[float, tuple[int, float, float, float]] = {}
+        self.max_substep = positive("DCMotor", "max_substep", max_substep)
+        self._substeps_cache: dict[float, tuple] = {}
         self.i = 0.0
         self.theta = 0.0
         self.omega_r = 0.0
@@ -78,15 +76,48 @@ class DCMotor(Actuator):
         self.voltage = 0.0
         self.power = 0.0
 
+    def linear_model(self, in_contact: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous (A, B) of x = (i, theta - q, omega_r), u = (V, ω, τ_offset).
+
+        ``τ_offset`` is the torque held over a substep that opposes the rotor besides the
+        linear terms: Coulomb friction τ_c sgn(omega_r) and, in contact, -k_g (±backlash/2).
+        """
+        m = self.motor
+        L, J = m.inductance, m.reflected_inertia
+        k, c = (m.gear_stiffness, m.gear_damping) if in_contact else (0.0, 0.0)
+        a = np.array([[-m.resistance / L, 0.0, -m.back_emf_per_joint_speed / L],
+                      [0.0, 0.0, 1.0],
+                      [m.torque_per_ampere / J, -k / J, -(m.friction_viscous + c) / J]])
+        b = np.array([[1.0 / L, 0.0, 0.0],
+                      [0.0, -1.0, 0.0],
+                      [0.0, c / J, -1.0 / J]])
+        return a, b
+
+    def discretize(self, h: float, in_contact: bool) -> tuple[np.ndarray, ...]:
+        """Exact (Ad, Bd) over a substep ``h`` and the rows (Gx, Gu) of ∫ x dt over it.
+
+        One matrix exponential of [[A, B, 0], [0, 0, 0], [I, 0, 0]] h (Van Loan) gives all
+        four.
+        """
+        a, b = self.linear_model(in_contact)
+        z = np.zeros((9, 9))
+        z[0:3, 0:3], z[0:3, 3:6], z[6:9, 0:3] = a, b, np.eye(3)
+        e = expm(z * h)
+        return e[0:3, 0:3], e[0:3, 3:6], e[6:9, 0:3], e[6:9, 3:6]
+
     def _substeps(self, dt):
-        """Number of substeps, their length, exp(-h R/L) and the mean-current factor."""
+        """Substep count and length, and the flattened (Ad, Bd, Gx[0], Gu[0]) in contact
+        and out of contact, for a step ``dt``."""
         cached = self._substeps_cache.get(dt)
         if cached is None:
             n = max(1, math.ceil(dt / self.max_substep - 1e-9))
             h = dt / n
-            x = h * self._r_over_l
-            decay = math.exp(-x)
-            cached = (n, h, decay, -math.expm1(-x) / x)
+            modes = tuple(tuple(float(v) for v in
+                                np.concatenate([ad.ravel(), bd.ravel(), gx[0], gu[0]]))
+                          for ad, bd, gx, gu in (self.discretize(h, True),
+                                                 self.discretize(h, False)))
+            decay = math.exp(-h * self.motor.resistance / self.motor.inductance)
+            cached = (n, h, modes, decay)
             self._substeps_cache[dt] = cached
         return cached
 
@@ -106,52 +137,66 @@ class DCMotor(Actuator):
     def step(self, t, dt, command, omega, q):
         self.check_inputs(dt, command, omega, q)
         m = self.motor
-        n, h, decay, mean_factor = self._substeps(dt)
-        R, v_max, i_max = m.resistance, m.voltage_max, m.current_max
-        emf_gain, torque_gain = m.back_emf_per_joint_speed, m.torque_per_ampere
-        inertia = m.reflected_inertia
-        coulomb, viscous = m.friction_coulomb, m.friction_viscous
-        stiffness, damping, half_gap = m.gear_stiffness, m.gear_damping, 0.5 * m.backlash
+        n, h, (contact, free), decay = self._substeps(dt)
+        v_max, i_max, resistance = m.voltage_max, m.current_max, m.resistance
+        half_gap, spring = 0.5 * m.backlash, m.gear_stiffness
+        coulomb, torque_gain = m.friction_coulomb, m.torque_per_ampere
         v_cmd = max(-v_max, min(v_max, command))
         i, theta, omega_r = self.i, self.theta, self.omega_r
-        energy = 0.0
-        volt_seconds = 0.0
+        energy = volt_seconds = 0.0
+        rows = None
         for k in range(n):
-            q_joint = q + omega * (k * h)
-            emf = emf_gain * omega_r
-            v = v_cmd
-            i_end = (v - emf) / R * (1.0 - decay) + i * decay
-            if abs(i_end) > i_max:
-                # Current limiting: the voltage that ends the substep on the limit.
-                i_end = math.copysign(i_max, i_end)
-                v = max(-v_max, min(v_max, emf + R * (i_end - i * decay) / (1.0 - decay)))
-                i_end = (v - emf) / R * (1.0 - decay) + i * decay
-            i_inf = (v - emf) / R
-            i_mean = i_inf + (i - i_inf) * mean_factor
-            energy += v * i_mean * h
-            volt_seconds += v * h
-            i = i_end
-            # Gear torque inline (self.gear_torque): this loop is the hot path.
-            deflection = theta - q_joint
-            if deflection > half_gap:
-                gear = stiffness * (deflection - half_gap) + damping * (omega_r - omega)
-            elif deflection < -half_gap:
-                gear = stiffness * (deflection + half_gap) + damping * (omega_r - omega)
+            q_k = q + omega * (k * h)
+            d = theta - q_k
+            if d > half_gap or half_gap == 0.0:
+                mode, offset = contact, -spring * half_gap
+            elif d < -half_gap:
+                mode, offset = contact, spring * half_gap
             else:
-                gear = 0.0
-            driving = torque_gain * i_mean - gear
+                mode, offset = free, 0.0
+            if mode is not rows:
+                rows = mode
+                (a0, a1, a2, a3, a4, a5, a6, a7, a8, b0, b1, b2, b3, b4, b5, b6, b7, b8,
+                 g0, g1, g2, u0, u1, u2) = rows
             if omega_r != 0.0:
-                new = omega_r + h * (driving - viscous * omega_r
-                                     - math.copysign(coulomb, omega_r)) / inertia
-                # Stop at zero (Karnopp) instead of reversing within one substep.
-                if new * omega_r < 0.0 and abs(driving) <= coulomb:
-                    new = 0.0
-            elif abs(driving) > coulomb:
-                new = h * (driving - math.copysign(coulomb, driving)) / inertia
+                friction = math.copysign(coulomb, omega_r)
             else:
-                new = 0.0
-            omega_r = new
-            theta += h * omega_r
+                driving = torque_gain * i - self.gear_torque(theta, 0.0, q_k, omega)
+                if abs(driving) <= coulomb:
+                    # Stuck rotor (static friction holds): only the current moves,
+                    # exactly, without back-EMF.
+                    gain = (1.0 - decay) / resistance
+                    v = v_cmd
+                    i_end = v * gain + i * decay
+                    if abs(i_end) > i_max:
+                        v = max(-v_max, min(v_max, (math.copysign(i_max, i_end)
+                                                    - i * decay) / gain))
+                        i_end = v * gain + i * decay
+                    i_inf = v / resistance
+                    energy += v * (i_inf * h + (i - i_inf) * (1.0 - decay)
+                                   * m.electrical_time_constant)
+                    volt_seconds += v * h
+                    i = i_end
+                    continue
+                friction = math.copysign(coulomb, driving)
+            tau_in = friction + offset
+            # i_end = free_i + b0 V is linear in V: the current limit is solved exactly.
+            free_i = a0 * i + a1 * d + a2 * omega_r + b1 * omega + b2 * tau_in
+            v = v_cmd
+            i_end = free_i + b0 * v
+            if abs(i_end) > i_max:
+                v = max(-v_max, min(v_max, (math.copysign(i_max, i_end) - free_i) / b0))
+                i_end = free_i + b0 * v
+            d_end = a3 * i + a4 * d + a5 * omega_r + b3 * v + b4 * omega + b5 * tau_in
+            w_end = a6 * i + a7 * d + a8 * omega_r + b6 * v + b7 * omega + b8 * tau_in
+            energy += v * (g0 * i + g1 * d + g2 * omega_r + u0 * v + u1 * omega
+                           + u2 * tau_in)
+            volt_seconds += v * h
+            if w_end * omega_r < 0.0:
+                # Stop at zero (Karnopp) instead of reversing with the wrong friction sign.
+                w_end = 0.0
+            i, omega_r = i_end, w_end
+            theta = d_end + q_k + omega * h
         self.i, self.theta, self.omega_r = i, theta, omega_r
         self.current = i
         self.tau = self.gear_torque(theta, omega_r, q + omega * dt, omega)

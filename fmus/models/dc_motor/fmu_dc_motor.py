@@ -14,11 +14,12 @@ MOTOR_NAMES = tuple(f.name for f in fields(MotorParameters))
 class DCMotor(CoreSlave):
     description = ("Voltage-driven permanent-magnet DC motor (48 V, 150 W class) with a "
                    "current-limiting drive and a compliant ratio-160 gear on joint 1")
+    runtime_requirements = ("numpy>=1.26", "scipy>=1.10")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.1, step_size=0.0005)
     variables = (
         *(parameter(name, getattr(RE40_HD160, name), *MOTOR_PARAMETER_INFO[name])
           for name in MOTOR_NAMES),
-        parameter("max_substep", 2.5e-4, "s", "longest internal substep"),
+        parameter("max_substep", 5e-4, "s", "longest internal substep"),
         input("command", 12.0, "V", "terminal voltage command"),
         input("omega", 0.0, "rad/s", "joint-1 speed"),
         input("q", 0.0, "rad", "joint-1 angle"),
