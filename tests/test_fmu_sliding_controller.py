@@ -162,4 +162,6 @@ def test_bad_input_gives_an_fmi_error_naming_the_variable(fmu, unzipped, reals, 
         inst.set(reals, integers)
         inst.slave.doStep(0.0, DT)
     assert name in inst.logger.text()
-    inst.free()
+    # After fmi2Fatal the FMI standard allows no further call on the instance. With
+    # pythonfmu 0.7.0, terminating and freeing an instance whose Python code raised
+    # corrupts the heap (segfaults within a few such cycles, seen here), so it is left.
