@@ -118,7 +118,10 @@ class CoreSlave(Fmi2Slave):
     """
 
     variables: ClassVar[tuple[Variable, ...]] = ()
-    runtime_requirements: ClassVar[tuple[str, ...]] = ("numpy>=1.26",)
+    # Every FMU carries all of plant/ and controller/; plant.actuators imports scipy and
+    # python-control (which also pulls matplotlib), so an FMU that imports it needs them.
+    runtime_requirements: ClassVar[tuple[str, ...]] = ("numpy>=1.26", "scipy>=1.10",
+                                                       "control>=0.10")
     author = "passive-arm developers"
     license = "MIT"
     version = "0.1.0"

@@ -1,0 +1,108 @@
+"""Each FMU runs on its own: copied to another folder and simulated by a Python that has
+only fmpy (the host) and the FMU's ``resources/requirements.txt`` installed, and neither this
+repository nor pythonfmu, it gives the same results as in the development environment.
+
+The runtime environment is a virtual environment made with ``python -m venv`` and pip, kept
+in the pytest cache (keyed by the requirements), so only the first run pays for it.
+"""
+
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+import textwrap
+import zipfile
+
+import fmpy
+import pytest
+
+from fmus.build import build_all
+
+# Run by both interpreters. It must not import anything of this repository.
+DRIVER = textwrap.dedent('''
+    import importlib.util, json, sys
+    from fmpy import extract, read_model_description, simulate_fmu
+
+    report = {"before": {m: importlib.util.find_spec(m) is not None
+                         for m in ("plant", "controller", "fmus", "pythonfmu")},
+              "results": {}, "origins": {}}
+    for path in sys.argv[1:]:
+        md = read_model_description(path)
+        # All FMUs of a build share the package names plant, controller and fmus: the first
+        # one loaded serves the others, so its folder must outlive the process's use of
+        # them (simulate_fmu on an .fmu deletes its folder after the run).
+        path = extract(path)
+        outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+        log = []
+        try:
+            result = simulate_fmu(path, output=outputs, validate=False, debug_logging=True,
+                                  logger=lambda *args: log.append(args[-1].decode()))
+        except Exception as error:
+            sys.exit(f"{md.modelName}: {error}: " + " | ".join(log))
+        report["results"][md.modelName] = {n: result[n].tolist() for n in result.dtype.names}
+    # The FMUs put their resources folder on sys.path and imported their own copies.
+    report["origins"] = {m: getattr(sys.modules.get(m), "__file__", None)
+                         for m in ("plant", "fmus.framework", "pythonfmu")}
+    print(json.dumps(report))
+''')
+
+
+def _requirements(fmu_paths) -> list[str]:
+    lines = set()
+    for path in fmu_paths.values():
+        with zipfile.ZipFile(path) as archive:
+            text = archive.read("resources/requirements.txt").decode()
+        lines.update(line.strip() for line in text.splitlines() if line.strip())
+    return sorted(lines)
+
+
+@pytest.fixture(scope="module")
+def fmu_paths(tmp_path_factory):
+    return build_all(tmp_path_factory.mktemp("portable_fmus"))
+
+
+@pytest.fixture(scope="module")
+def runtime_python(request, fmu_paths):
+    """A venv with fmpy and the FMUs' runtime requirements only (cached between runs)."""
+    requirements = [f"fmpy=={fmpy.__version__}", *_requirements(fmu_paths)]
+    key = hashlib.sha256("\n".join([sys.version, *requirements]).encode()).hexdigest()[:16]
+    venv = request.config.cache.mkdir(f"interop-runtime-venv-{key}")
+    python = venv / "bin" / "python"
+    done = venv / "installed.txt"
+    if not done.is_file():
+        shutil.rmtree(venv)
+        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+        install = subprocess.run([str(python), "-m", "pip", "install", "--quiet",
+                                  "--disable-pip-version-check", *requirements],
+                                 capture_output=True, text=True)
+        if install.returncode != 0:
+            pytest.skip(f"pip could not install {requirements}: {install.stderr[-500:]}")
+        done.write_text("\n".join(requirements) + "\n")
+    return python
+
+
+def _drive(python, fmus, folder):
+    script = folder / "driver.py"
+    script.write_text(DRIVER)
+    run = subprocess.run([str(python), "-I", str(script), *map(str, fmus)], cwd=folder,
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr[-2000:]
+    return json.loads(run.stdout.splitlines()[-1])
+
+
+def test_copied_fmus_run_with_only_their_runtime_requirements(runtime_python, fmu_paths,
+                                                              tmp_path):
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    copies = [shutil.copy2(p, elsewhere / p.name) for p in fmu_paths.values()]
+    isolated = _drive(runtime_python, copies, elsewhere)
+    assert isolated["before"] == {"plant": False, "controller": False, "fmus": False,
+                                  "pythonfmu": False}
+    for module, origin in isolated["origins"].items():
+        assert origin is not None and "resources" in origin, (module, origin)
+        assert "site-packages" not in origin, (module, origin)
+    here = _drive(sys.executable, list(fmu_paths.values()), tmp_path)
+    assert here["before"]["plant"] and here["before"]["pythonfmu"]
+    assert set(isolated["results"]) == set(fmu_paths)
+    assert isolated["results"] == here["results"]
