@@ -1,0 +1,95 @@
+"""Current-loop design (bandwidth, phase margin) and the discrete PI with anti-windup."""
+
+import dataclasses
+import math
+
+import pytest
+
+from controller.current_loop import CurrentLoop, design_current_loop
+from plant.actuators import RE40_HD160, DCMotor
+
+M = RE40_HD160
+
+
+@pytest.mark.parametrize("bandwidth_hz, delay", [(50.0, 0), (100.0, 0), (50.0, 1)])
+def test_design_meets_its_crossover_and_phase_margin(bandwidth_hz, delay):
+    dt = 1e-3
+    wc = 2 * math.pi * bandwidth_hz
+    design = design_current_loop(M.resistance, M.inductance, dt, wc, delay)
+    assert design.crossover == pytest.approx(wc, rel=1e-6)
+    # The pole-cancelling PI leaves g z^-d / (z - 1): PM = 90 deg - (d + 1/2) wc T.
+    assert design.phase_margin == pytest.approx(90.0 - math.degrees((delay + 0.5) * wc * dt),
+                                                abs=1e-6)
+    assert design.gain_margin > 1.0
+
+
+def test_design_rejects_bad_parameters_by_name():
+    for name, args in [("resistance", (0.0, 1e-3, 1e-3, 100.0)),
+                       ("inductance", (1.0, -1e-3, 1e-3, 100.0)),
+                       ("sample_time", (1.0, 1e-3, math.nan, 100.0)),
+                       ("bandwidth", (1.0, 1e-3, 1e-3, 4000.0))]:
+        with pytest.raises(ValueError, match=name):
+            design_current_loop(*args)
+
+
+def _closed_loop(design, dt, n, current_ref, omega=0.0, motor=M):
+    loop = CurrentLoop(design.kp, design.ki, motor.back_emf_per_joint_speed,
+                       motor.voltage_max, motor.current_max)
+    actuator = DCMotor(motor)
+    actuator.initialize(0.0, omega, 0.0)
+    currents, voltages = [], []
+    for k in range(n):
+        v = loop.step(dt, current_ref, actuator.current, omega)
+        actuator.step(k * dt, dt, v, omega, omega * k * dt)
+        currents.append(actuator.current)
+        voltages.append(v)
+    return loop, currents, voltages
+
+
+def test_closed_loop_on_the_armature_settles_at_the_designed_rate():
+    """On the DCMotor core with the rotor locked (huge inertia: the armature alone, the
+    plant of the design), the sampled loop is g/(z-1): the error decays as (1 - g)^k."""
+    dt = 1e-3
+    design = design_current_loop(M.resistance, M.inductance, dt, 2 * math.pi * 50.0)
+    locked = dataclasses.replace(M, rotor_inertia=1e6)
+    _, currents, _ = _closed_loop(design, dt, 20, 4.0, motor=locked)
+    g = 2 * math.sin(math.pi * 50.0 * dt)
+    for k, current in enumerate(currents):
+        assert current == pytest.approx(4.0 * (1 - (1 - g) ** (k + 1)), rel=1e-6)
+
+
+def test_closed_loop_on_the_free_rotor_settles():
+    """With the rotor free on the gear against the held joint, the back-EMF the
+    feed-forward does not see (it uses the joint speed) is rejected by the integrator."""
+    dt = 1e-3
+    design = design_current_loop(M.resistance, M.inductance, dt, 2 * math.pi * 50.0)
+    _, currents, _ = _closed_loop(design, dt, 500, 4.0)
+    assert currents[-1] == pytest.approx(4.0, rel=1e-4)
+
+
+def test_voltage_saturates_and_the_integrator_does_not_wind_up():
+    """A reference the supply cannot reach (at high speed): the voltage sits at the
+    limit; when the reference drops, it leaves the limit at once (no wound-up integral)."""
+    dt = 1e-3
+    design = design_current_loop(M.resistance, M.inductance, dt, 2 * math.pi * 50.0)
+    omega = 4.5  # back-EMF 43 V of the 48 V supply: at most ~4.2 A
+    loop, currents, voltages = _closed_loop(design, dt, 300, 10.0, omega=omega)
+    assert max(abs(v) for v in voltages) <= M.voltage_max
+    assert voltages[-1] == M.voltage_max and loop.saturated
+    bound = abs(loop.integral)
+    assert bound < 2 * M.voltage_max
+    assert loop.step(dt, 0.0, currents[-1], omega) < M.voltage_max
+
+
+def test_current_reference_is_limited_and_bad_input_is_named():
+    loop = CurrentLoop(1.0, 100.0, 9.6, 48.0, 12.0)
+    v = loop.step(1e-3, 100.0, 0.0, 0.0)
+    assert v == pytest.approx(12.0)  # kp * min(100, 12) A
+    with pytest.raises(ValueError, match="current"):
+        loop.step(1e-3, 1.0, math.nan, 0.0)
+    with pytest.raises(ValueError, match="voltage_max"):
+        CurrentLoop(1.0, 1.0, 1.0, 0.0, 1.0)
+    state = loop.get_state()
+    loop.step(1e-3, 5.0, 0.0, 0.0)
+    loop.set_state(state)
+    assert loop.get_state() == state
