@@ -14,7 +14,6 @@ MOTOR_NAMES = tuple(f.name for f in fields(MotorParameters))
 class DCMotor(CoreSlave):
     description = ("Voltage-driven permanent-magnet DC motor (48 V, 150 W class) with a "
                    "current-limiting drive and a compliant ratio-160 gear on joint 1")
-    runtime_requirements = ("numpy>=1.26", "scipy>=1.10")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.1, step_size=0.0005)
     variables = (
         *(parameter(name, getattr(RE40_HD160, name), *MOTOR_PARAMETER_INFO[name])

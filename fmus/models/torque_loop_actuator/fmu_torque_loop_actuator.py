@@ -15,7 +15,6 @@ MOTOR_NAMES = ("resistance", "inductance", "torque_constant", "back_emf_constant
 class TorqueLoopActuator(CoreSlave):
     description = ("Current-controlled joint-1 drive: torque follows the command through "
                    "wn^2/(s^2 + 2 zeta wn s + wn^2), exact ZOH discretisation, saturation")
-    runtime_requirements = ("numpy>=1.26", "scipy>=1.10", "control>=0.10")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.1, step_size=0.001)
     variables = (
         parameter("natural_frequency", 2 * math.pi * 20.0, "rad/s",
