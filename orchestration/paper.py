@@ -31,6 +31,7 @@ from orchestration.plots import write_figures, write_overlays
 from orchestration.report import CHATTER_HF_SHARE_MAX, RunEntry, fmt, write_report
 
 DEFAULT_OUT = Path("passive-arm-out/paper")
+BASE_SCENARIO = "paper"
 DEFAULT_FMU_DIR = Path("passive-arm-out/fmus")
 
 
@@ -161,6 +162,12 @@ def extra_findings(entry: RunEntry, result) -> list[str]:
                          f"{fmt(float(np.max(np.abs(torque))))} N·m; joint {j} first moved "
                          f"more than {SLIP_DETECT_RAD:g} rad at {first}, by "
                          f"{fmt(drift.get(f'q{j}'))} rad at most")
+    tau_max = ctrl.get("tau_max")
+    u = result.signals.get("controller.tau1_cmd")
+    if tau_max is not None and u is not None and len(u):
+        at_limit = float(np.mean(np.abs(np.asarray(u, float)) >= 0.999 * float(tau_max)))
+        lines.append(f"torque at its limit {fmt(float(tau_max))} N·m for "
+                     f"{fmt(100.0 * at_limit, 3)} % of the samples")
     inclination = float(plant.get("inclination", 0.0))
     if inclination != 0.0:
         lines.append(f"plane inclination {fmt(inclination)} rad: joint 1 drift "
@@ -281,7 +288,9 @@ def run_paper(out_dir=DEFAULT_OUT, fmu_dir=DEFAULT_FMU_DIR, overrides=(), progre
                 "the sub-folders (results.csv, run.json, metrics.json)."]
     report = write_report(out_dir, entries,
                           [str(p.relative_to(out_dir)) for p in overlays],
-                          extra_entries, findings, preamble=preamble)
+                          extra_entries, findings, preamble=preamble,
+                          scenario_description=load(BASE_SCENARIO, overrides,
+                                                    stop_time).description)
     if tune:
         best, rows = tune_afsc(out_dir, fmu_dir, overrides, progress=progress,
                                stop_time=stop_time)

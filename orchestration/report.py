@@ -286,19 +286,31 @@ def claims_table(csmc: RunEntry, afsc_runs: list[RunEntry]) -> list[str]:
     return _table(header, rows)
 
 
-def _parameters_table(entries: list[RunEntry], component: str) -> list[str]:
+def _parameters(entry: RunEntry, component: str) -> dict:
+    return entry.scenario.get("components", {}).get(component, {}).get("parameters", {})
+
+
+def parameter_lines(entries: list[RunEntry], component: str) -> list[str]:
+    """A component's parameters: those shared by every run on one line, a table of the
+    ones that differ (``(default)`` where a run leaves the FMU's default)."""
     keys = []
     for e in entries:
-        params = e.scenario.get("components", {}).get(component, {}).get("parameters", {})
-        keys += [k for k in params if k not in keys]
-    rows = []
+        keys += [k for k in _parameters(e, component) if k not in keys]
+    shared, differing = [], []
     for key in keys:
-        row = [key]
-        for e in entries:
-            params = e.scenario.get("components", {}).get(component, {}).get("parameters", {})
-            row.append(fmt(params[key]) if key in params else "(default)")
-        rows.append(row)
-    return _table([f"{component} parameter"] + [e.label for e in entries], rows)
+        values = [_parameters(e, component).get(key) for e in entries]
+        (shared if all(v == values[0] and v is not None for v in values)
+         else differing).append(key)
+    first = _parameters(entries[0], component)
+    lines = [f"{component} parameters" + (" (all runs)" if len(entries) > 1 else "")
+             + ": " + ", ".join(f"{k} = {fmt(first[k], 8)}" for k in shared), ""]
+    if differing:
+        rows = [[key] + [fmt(_parameters(e, component)[key], 8)
+                         if key in _parameters(e, component) else "(default)"
+                         for e in entries] for key in differing]
+        lines += _table([f"{component} parameter"] + [e.label for e in entries], rows)
+        lines.append("")
+    return lines
 
 
 def _figure_block(title: str, figures: list[str]) -> list[str]:
@@ -309,7 +321,8 @@ def _figure_block(title: str, figures: list[str]) -> list[str]:
 
 def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = (),
                  extras: list[RunEntry] = (), extra_findings: dict | None = None,
-                 title: str = "Paper reproduction", preamble: list[str] = ()) -> Path:
+                 title: str = "Paper reproduction", preamble: list[str] = (),
+                 scenario_description: str | None = None) -> Path:
     """Write ``report.md`` into ``out_dir`` (whole, then renamed).
 
     Parameters
@@ -327,6 +340,8 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
     title : str
     preamble : list of str
         Lines placed under the title (generation details).
+    scenario_description : str, optional
+        The common scenario's description (default: the first run's).
 
     Returns
     -------
@@ -337,7 +352,9 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
     base = entries[0].scenario
     exp = base.get("experiment", {})
     lines = [f"# {title}", "", *preamble, ""]
-    lines += ["## Scenario", "", exp.get("description", "").strip(), ""]
+    description = exp.get("description", "") if scenario_description is None \
+        else scenario_description
+    lines += ["## Scenario", "", " ".join(description.split()), ""]
     lines += [f"- stop time {fmt(exp.get('stop_time'))} s, communication step "
               f"{fmt(exp.get('step'))} s, scheme {exp.get('scheme')}, order "
               f"{' -> '.join(exp.get('order', []))}, recorded every "
@@ -345,8 +362,7 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
     for ev in base.get("events", []):
         sets = ", ".join(f"{k} = {fmt(v)}" for k, v in ev["set"].items())
         lines.append(f"- event at t = {fmt(ev['time'])} s: {sets}")
-    lines += ["", *_parameters_table(entries[:1], "plant"), "",
-              *_parameters_table(entries, "controller"), ""]
+    lines += ["", *parameter_lines(entries, "plant"), *parameter_lines(entries, "controller")]
     lines += ["## Controllers", ""]
     for e in entries:
         desc = e.scenario.get("experiment", {}).get("description", "").strip()
