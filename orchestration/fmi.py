@@ -182,7 +182,11 @@ class FmuInstance:
             except Exception:  # noqa: BLE001 - an FMU failing to terminate is still freed
                 pass
         try:
-            self.slave.freeInstance()
+            # fmi2FreeInstance only: fmpy's freeInstance also unloads the shared library,
+            # and a pythonfmu library unloaded while Python still holds objects it created
+            # (the traceback of an exception raised in the model, collected later) crashes
+            # the process. The library stays loaded, once per FMU file, for the next run.
+            self.slave.fmi2FreeInstance(self.component)
         except Exception:  # noqa: BLE001
             pass
         self.component = None

@@ -38,6 +38,7 @@ terminated and freed whatever happens.
 from __future__ import annotations
 
 import ctypes
+import gc
 import math
 import time as wall_clock
 from pathlib import Path
@@ -185,7 +186,7 @@ class _Layout:
 def _first_bad(view, names) -> str:
     for value, name in zip(view, names):
         if not math.isfinite(value):
-            return f"{name} = {value!r}"
+            return f"{name} = {float(value)!r}"
     return "?"
 
 
@@ -341,7 +342,7 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
     on_progress = bar if bar is not None else (progress if callable(progress) else None)
     status, error, rows, steps_done, timing = "ok", None, 0, 0, None
     started = wall_clock.perf_counter()
-    layout = None
+    layout, clean = None, False
     try:
         for name in scenario.components:
             instances[name] = FmuInstance(paths[name], name)
@@ -395,6 +396,7 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
             _record_row(record, copies, extra, rows)
             rows += 1
         steps_done = n_steps
+        clean = True
         if profile:
             timing = {"steps": n_steps, "loop_s": loop_s,
                       "fmu_calls_s": {n: s[0] for n, s in spent.items()}}
@@ -406,6 +408,11 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         if isinstance(failure.component, str) and failure.status == FMI2_FATAL:
             instances[failure.component].fatal = True
     finally:
+        if not clean:
+            # A model's exception leaves a traceback cycle holding the pythonfmu slave;
+            # collected after fmi2FreeInstance, it crashes the process (seen with an
+            # exception in exit_initialization_mode). Collect it while the instance lives.
+            gc.collect()
         for instance in instances.values():
             instance.close()
         if bar is not None:
