@@ -1,4 +1,4 @@
-"""Inner current loop of the voltage output stage: design and discrete PI.
+"""Inner current loop of the voltage output stage: design, discrete PI, output stage.
 
 In voltage output the sliding law's torque demand becomes a current reference
 i_ref = τ_demand / (η N k_t) for a PI current loop with back-EMF feed-forward,
@@ -209,3 +209,74 @@ class CurrentLoop:
         """Restore a state from :meth:`get_state`."""
         self.integral = float(state["integral"])
         self.saturated = bool(state["saturated"])
+
+
+class VoltageOutputStage:
+    """Torque demand -> current reference -> PI current loop -> terminal voltage.
+
+    The controller's voltage output: i_ref = τ_demand / (η N k_t), then :class:`CurrentLoop`
+    with gains from :func:`design_current_loop` for the sample period actually used
+    (designed on the first sample of each period, so a finer step keeps the bandwidth).
+
+    Parameters
+    ----------
+    resistance, inductance : float
+        Nominal armature R (Ohm), L (H), > 0.
+    torque_constant, back_emf_constant : float
+        Nominal k_t (N·m/A), k_e (V·s/rad), > 0.
+    gear_ratio, gear_efficiency : float
+        N (> 0) and η (in (0, 1]).
+    voltage_max, current_max : float
+        Supply voltage (V) and current-reference limit (A), > 0.
+    bandwidth : float
+        Crossover target of the current loop (rad/s), > 0.
+    delay_samples : int, optional
+        Samples of delay between the current sample and the voltage reaching the motor
+        (0 in a Gauss-Seidel controller -> actuator -> plant co-simulation).
+    """
+
+    def __init__(self, resistance, inductance, torque_constant, back_emf_constant,
+                 gear_ratio, gear_efficiency, voltage_max, current_max, bandwidth,
+                 delay_samples=0):
+        self.resistance = _positive("motor_resistance", resistance)
+        self.inductance = _positive("motor_inductance", inductance)
+        torque_constant = _positive("motor_torque_constant", torque_constant)
+        back_emf_constant = _positive("motor_back_emf_constant", back_emf_constant)
+        gear_ratio = _positive("motor_gear_ratio", gear_ratio)
+        gear_efficiency = _positive("motor_gear_efficiency", gear_efficiency)
+        if gear_efficiency > 1.0:
+            raise ValueError(f"motor_gear_efficiency = {gear_efficiency!r} must be <= 1")
+        self.torque_per_ampere = gear_efficiency * gear_ratio * torque_constant
+        self.bandwidth = _positive("current_loop_bandwidth", bandwidth)
+        self.delay_samples = delay_samples
+        self.loop = CurrentLoop(1.0, 0.0, back_emf_constant * gear_ratio,
+                                _positive("motor_voltage_max", voltage_max),
+                                _positive("motor_current_max", current_max))
+        self.design = None
+
+    def design_for(self, dt) -> CurrentLoopDesign:
+        """The current-loop design for a sample period ``dt`` (s)."""
+        return design_current_loop(self.resistance, self.inductance, dt, self.bandwidth,
+                                   self.delay_samples)
+
+    def step(self, dt, tau_demand, current, omega):
+        """One sample: the voltage (V) held over ``dt`` for a torque demand (N·m), the
+        measured current (A) and joint speed (rad/s)."""
+        if self.design is None or self.design.sample_time != dt:
+            self.design = self.design_for(dt)
+            self.loop.kp, self.loop.ki = self.design.kp, self.design.ki
+        return self.loop.step(dt, tau_demand / self.torque_per_ampere, current, omega)
+
+    def feed_forward(self, omega):
+        """The voltage (V) before any sample: integral plus back-EMF feed-forward."""
+        loop = self.loop
+        return max(-loop.voltage_max, min(loop.voltage_max, loop.integral
+                                          + loop.back_emf_per_joint_speed * omega))
+
+    def get_state(self):
+        """The current loop's state (the design is recomputed from the parameters)."""
+        return self.loop.get_state()
+
+    def set_state(self, state):
+        """Restore a state from :meth:`get_state`."""
+        self.loop.set_state(state)

@@ -7,8 +7,9 @@ point-to-point supervisor), evaluates the nominal reduced model, runs the slidin
 returns the outputs, which the caller holds over ``[t, t + dt]`` (zero-order hold).
 
 The torque demand of the law (``tau_demand``) is kept apart from the final joint-1 command
-(``tau1_cmd``): today they are equal (torque output); an output stage that turns the
-demand into a motor voltage goes between them.
+(``tau1_cmd``): they are equal (torque output). With an ``output_stage`` (voltage output,
+:class:`controller.current_loop.VoltageOutputStage`) the demand also becomes a motor
+voltage ``voltage_cmd`` through an inner current loop fed by the measured motor current.
 """
 
 from __future__ import annotations
@@ -58,6 +59,8 @@ class ControllerOutput(NamedTuple):
     """The torque limit was active this sample."""
     controlled_joint: int
     """Joint controlled this sample (1, 2 or 3)."""
+    voltage_cmd: float = 0.0
+    """Motor voltage command, V (voltage output; 0 in torque output)."""
 
 
 class SlidingController:
@@ -77,6 +80,8 @@ class SlidingController:
         Reference of the tracked joint (modes 1-3).
     supervisor : PointToPointSupervisor, optional
         Supervisor (mode 0).
+    output_stage : controller.current_loop.VoltageOutputStage, optional
+        Voltage output: turns the torque demand into ``voltage_cmd``; None: torque output.
 
     Raises
     ------
@@ -84,7 +89,8 @@ class SlidingController:
         If ``mode`` is unknown or the object the mode needs is missing.
     """
 
-    def __init__(self, law, mode, nominal_model, reference=None, supervisor=None):
+    def __init__(self, law, mode, nominal_model, reference=None, supervisor=None,
+                 output_stage=None):
         if mode not in MODES:
             raise ValueError(f"mode = {mode!r} is unknown; known modes: {MODES} "
                              "(0 point-to-point, 1-3 track that joint)")
@@ -97,6 +103,7 @@ class SlidingController:
         self.nominal_model = nominal_model
         self.reference = reference
         self.supervisor = supervisor
+        self.output_stage = output_stage
         joint = supervisor.controlled_joint if mode == SUPERVISOR_MODE else mode
         self.output = self._initial_output(joint)
 
@@ -116,7 +123,7 @@ class SlidingController:
                         mf_widths=(0.375,) * 5, tau_max=50.0, arm=None,
                         ref_amplitude=0.5, ref_frequency=1.0, ref_offset=0.0,
                         targets=(0.0, 0.0, 0.0), supervisor_options=None,
-                        min_coupling=None):
+                        min_coupling=None, output_stage=None):
         """Build the controller from flat parameters (the FMU's parameter names).
 
         Parameters
@@ -139,6 +146,8 @@ class SlidingController:
             Keyword arguments of :class:`PointToPointSupervisor` besides ``targets``.
         min_coupling : float, optional
             Singularity threshold of the nominal model (default: its own).
+        output_stage : VoltageOutputStage, optional
+            Voltage output stage (default: torque output).
         """
         if law not in LAW_NAMES:
             raise ValueError(f"law = {law!r} is unknown; known laws: {LAW_NAMES}")
@@ -149,9 +158,9 @@ class SlidingController:
         nominal = NominalModel(arm, min_coupling=min_coupling)
         reference = SinusoidReference(ref_amplitude, ref_frequency, ref_offset)
         supervisor = PointToPointSupervisor(targets, **(supervisor_options or {}))
-        return cls(sliding_law, mode, nominal, reference, supervisor)
+        return cls(sliding_law, mode, nominal, reference, supervisor, output_stage)
 
-    def step(self, t, dt, q1, q2, q3, qd1, qd2, qd3):
+    def step(self, t, dt, q1, q2, q3, qd1, qd2, qd3, current=0.0):
         """Sample the measurements at ``t`` and compute the outputs held over ``dt``.
 
         Parameters
@@ -164,6 +173,8 @@ class SlidingController:
             Measured joint angles, rad.
         qd1, qd2, qd3 : float
             Measured joint speeds, rad/s.
+        current : float, optional
+            Measured motor current, A (used by the voltage output stage only).
 
         Returns
         -------
@@ -209,8 +220,10 @@ class SlidingController:
                                                                b_hat, dt)
             singular = False
         tau1_cmd = tau_demand
+        voltage_cmd = (0.0 if self.output_stage is None
+                       else self.output_stage.step(dt, tau_demand, current, qd1))
         self.output = ControllerOutput(tau1_cmd, brake2, brake3, s, e, q_ref, d_hat, theta,
-                                       singular, tau_demand, saturated, joint)
+                                       singular, tau_demand, saturated, joint, voltage_cmd)
         return self.output
 
     def preview(self, t, q1, q2, q3, qd1, qd2, qd3):
@@ -220,10 +233,16 @@ class SlidingController:
         -------
         ControllerOutput
             Also stored as :attr:`output`, as the held output before the first step.
+            A voltage output stage gives its feed-forward voltage (its gains depend on
+            the sample period, unknown before the first step).
         """
         state = self.get_state()
+        stage, self.output_stage = self.output_stage, None
         # The period only advances state (adaptation, dwell), which is restored below.
         output = self.step(t, 1.0, q1, q2, q3, qd1, qd2, qd3)
+        self.output_stage = stage
+        if stage is not None:
+            output = output._replace(voltage_cmd=stage.feed_forward(qd1))
         self.set_state(state)
         self.output = output
         return output
@@ -234,13 +253,17 @@ class SlidingController:
         out["theta"] = list(out["theta"])
         return {"law": self.law.get_state(),
                 "supervisor": self.supervisor.get_state() if self.supervisor else None,
-                "output": out}
+                "output": out,
+                "output_stage": (self.output_stage.get_state() if self.output_stage
+                                 else None)}
 
     def set_state(self, state):
         """Restore the state saved by :meth:`get_state`."""
         self.law.set_state(state["law"])
         if self.supervisor is not None and state["supervisor"] is not None:
             self.supervisor.set_state(state["supervisor"])
+        if self.output_stage is not None and state.get("output_stage") is not None:
+            self.output_stage.set_state(state["output_stage"])
         out = dict(state["output"])
         out["theta"] = tuple(out["theta"])
         self.output = ControllerOutput(**out)

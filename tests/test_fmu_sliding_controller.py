@@ -16,10 +16,14 @@ MODEL = ModelSource(Path(__file__).parents[1] / "fmus" / "models" / "sliding_con
 PARAMETERS = {"law", "mode", "lambda_s", "K", "phi", "gamma", "k_robust", "tau_max", "l1",
               "l2", "l3", "m1", "m2", "m3", "g", "inclination", "ref_amplitude",
               "ref_frequency", "ref_offset", "target_q1", "target_q2", "target_q3",
-              *(f"{p}_{i}" for p in ("theta0", "mf_center", "mf_width") for i in range(1, 6))}
-INPUTS = {"q1", "q2", "q3", "qd1", "qd2", "qd3"}
+              *(f"{p}_{i}" for p in ("theta0", "mf_center", "mf_width") for i in range(1, 6)),
+              "output_mode", "current_loop_bandwidth",
+              *(f"motor_{n}" for n in ("resistance", "inductance", "torque_constant",
+                                       "back_emf_constant", "gear_ratio", "gear_efficiency",
+                                       "voltage_max", "current_max"))}
+INPUTS = {"q1", "q2", "q3", "qd1", "qd2", "qd3", "current"}
 OUTPUTS = {"tau1_cmd", "brake2_cmd", "brake3_cmd", "S", "e", "q_ref", "d_hat", "singular",
-           *(f"theta_{i}" for i in range(1, 6))}
+           "voltage_cmd", *(f"theta_{i}" for i in range(1, 6))}
 OUT_NAMES = ["tau1_cmd", "brake2_cmd", "brake3_cmd", "S", "e", "q_ref", "d_hat",
              "theta_1", "theta_2", "theta_3", "theta_4", "theta_5"]
 DT = 1e-3
