@@ -22,6 +22,7 @@ instance was created with logging on; the instance can still be terminated and f
 
 from __future__ import annotations
 
+import ctypes
 import json
 import math
 from dataclasses import dataclass
@@ -180,14 +181,31 @@ class CoreSlave(Fmi2Slave):
 
     # -- FMI -----------------------------------------------------------------------------
     def exit_initialization_mode(self):
-        self.check_finite(PARAMETER)
-        self.check_finite(INPUT)
-        self.create_core()
-        self.update_outputs()
+        try:
+            self.check_finite(PARAMETER)
+            self.check_finite(INPUT)
+            self.create_core()
+            self.update_outputs()
+        except Exception:
+            self._pin_after_error()
+            raise
 
     def do_step(self, current_time, step_size):
-        self.step_core(current_time, step_size)
+        try:
+            self.step_core(current_time, step_size)
+        except Exception:
+            self._pin_after_error()
+            raise
         return True
+
+    def _pin_after_error(self):
+        # pythonfmu 0.7.0's C wrapper releases its references to the slave class, the
+        # instance and its log queue when a call raises (handle_py_exception ->
+        # cleanPyObject) and again when the instance is freed: one release too many, which
+        # frees live objects and, after a few failed instances, crashes the host process.
+        # One extra reference each, taken when a hook raises, balances it.
+        for obj in (type(self), self, self.log_queue):
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
 
     def _get_fmu_state(self):
         state = {v.name: getattr(self, v.name) for v in self.variables}
