@@ -130,6 +130,7 @@ class CoreSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.core = None
+        self.start_time = 0.0
         for var in self.variables:
             setattr(self, var.name, var.start)
             self.register_variable(self._fmi_variable(var))
@@ -180,6 +181,9 @@ class CoreSlave(Fmi2Slave):
                                      f"{value!r} is not finite")
 
     # -- FMI -----------------------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self.start_time = start_time
+
     def exit_initialization_mode(self):
         try:
             self.check_finite(PARAMETER)

@@ -125,5 +125,5 @@ def test_bad_values_give_fmi_error_naming_the_variable(toy_fmu, name, value, whe
         slave.exitInitializationMode()
         slave.doStep(0.0, 0.1)
     assert name in logger.text()
-    slave.terminate()
-    slave.freeInstance()
+    # FMI 2.0 allows no further call on an instance after fmi2Fatal (pythonfmu 0.7.0 indeed
+    # corrupts the heap when an instance whose model raised is freed), so it is left alone.
