@@ -25,6 +25,7 @@ integrator is frozen if the error would drive it further into the saturation.
 from __future__ import annotations
 
 import math
+import warnings
 from typing import NamedTuple
 
 import control
@@ -121,8 +122,13 @@ def design_current_loop(resistance, inductance, sample_time, bandwidth,
     # minreal removes the cancelled pole-zero pair, which otherwise gives margin()
     # spurious numerical phase crossings.
     loop = control.minreal(current_loop_tf(R, L, T, kp, ki, delay_samples), verbose=False)
-    _gm, pm, _w_pc, w_gc = control.margin(loop)
-    gm, w_pc = _gain_margin(loop, T)
+    # margin() evaluates the loop at ω = 0, on the integrator's pole z = 1, and
+    # python-control turns numpy's division warning on for it.
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "divide by zero", RuntimeWarning)
+        warnings.filterwarnings("ignore", "invalid value", RuntimeWarning)
+        _gm, pm, _w_pc, w_gc = control.margin(loop)
+        gm, w_pc = _gain_margin(loop, T)
     return CurrentLoopDesign(kp, ki, T, delay_samples, wc, float(w_gc), float(pm), gm, w_pc)
 
 
