@@ -287,17 +287,40 @@ def parse_override(text) -> tuple[str, object]:
 
 
 def _apply_top_override(data: dict, key: str, value) -> bool:
-    """Apply an ``actuator=`` or ``experiment.*`` override; False if it is not one."""
+    """Apply an ``actuator=``, ``experiment.*`` or ``events.*`` override; False if it is
+    not one."""
     if key == "actuator":
         data["actuator"] = value
         return True
     head, _, rest = key.partition(".")
+    if head == "events":
+        _apply_event_override(data, key, value)
+        return True
     if head != "experiment":
         return False
     if rest not in EXPERIMENT_KEYS:
         _check_keys({rest: None}, EXPERIMENT_KEYS, f"override {key}")
     data.setdefault("experiment", {})[rest] = value
     return True
+
+
+def _apply_event_override(data: dict, key: str, value) -> None:
+    """``events.<i>.time`` or ``events.<i>.<component>.<variable>``: the time of the i-th
+    ``[[events]]`` table (file order, from 0), or a value it already sets."""
+    index, _, target = key.partition(".")[2].partition(".")
+    events = data.get("events", [])
+    if not (index.isdigit() and int(index) < len(events) and target):
+        raise ScenarioError(f"override {key}: expected events.<i>.time or "
+                            f"events.<i>.<component>.<variable> with i < {len(events)} "
+                            "(the scenario's [[events]], from 0)")
+    event = events[int(index)]
+    if target == "time":
+        event["time"] = value
+    elif target in event.get("set", {}):
+        event["set"][target] = value
+    else:
+        raise ScenarioError(f"override {key}: events[{index}] (time = {event.get('time')}) "
+                            f"sets {sorted(event.get('set', {}))}, not {target!r}")
 
 
 def _apply_component_override(data: dict, key: str, value, where: str) -> None:
@@ -532,8 +555,9 @@ def load_scenario(path_or_name, overrides=()) -> Scenario:
         A TOML file, or the name of a scenario in ``orchestration/scenarios/``.
     overrides : iterable
         ``"key=value"`` strings (or ``(key, value)`` pairs): ``component.variable``
-        (a parameter or input start value), ``experiment.<key>``, ``actuator``, or
-        ``components.<name>.{fmu,step_multiple}``.
+        (a parameter or input start value), ``experiment.<key>``, ``actuator``,
+        ``components.<name>.{fmu,step_multiple}``, or ``events.<i>.time`` /
+        ``events.<i>.<component>.<variable>`` (the i-th ``[[events]]``, from 0).
 
     Returns
     -------

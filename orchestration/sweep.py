@@ -711,7 +711,7 @@ def _client(workers: int, scheduler: str | None, retries: int):
     # A task whose worker dies is retried on another worker `retries` times, then fails.
     with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=":0")
     return Client(cluster), cluster
 
 
@@ -720,57 +720,10 @@ def _failed_outcome(spec: RunSpec, error: str) -> dict:
             "wall_time_s": math.nan}
 
 
-def _event_override(key: str):
-    """``events.<i>.time`` -> (i, "time"), ``events.<i>.<component>.<variable>`` ->
-    (i, "component.variable"); None for any other key."""
-    parts = key.split(".")
-    if parts[0] != "events" or len(parts) not in (3, 4) or not parts[1].isdigit():
-        return None
-    if len(parts) == 3 and parts[2] != "time":
-        return None
-    return int(parts[1]), ".".join(parts[2:])
-
-
-def resolve_scenario(base: str, overrides) -> object:
-    """Load the base scenario with overrides, including the event ones the scenario
-    loader has no syntax for: ``events.<i>.time`` (s) and
-    ``events.<i>.<component>.<variable>`` (a value the i-th event sets, events in time
-    order), e.g. ``events.0.plant.payload_mass`` for the payload after the change.
-
-    Raises
-    ------
-    ValueError
-        From the loader, or for an event index or variable the scenario does not have.
-    """
-    from orchestration.scenario import Scenario, load_scenario, parse_override
-
-    plain, events = [], []
-    for item in overrides:
-        key, value = parse_override(item)
-        target = _event_override(key)
-        (plain if target is None else events).append((key, value) if target is None
-                                                     else (key, target, value))
-    scenario = load_scenario(base, overrides=plain)
-    if not events:
-        return scenario
-    data = scenario.to_dict()
-    for key, (index, field_name), value in events:
-        if index >= len(data["events"]):
-            raise ValueError(f"override {key}: the scenario has {len(data['events'])} "
-                             "event(s), numbered from 0 in time order")
-        event = data["events"][index]
-        if field_name == "time":
-            event["time"] = value
-        elif field_name in event["set"]:
-            event["set"][field_name] = value
-        else:
-            raise ValueError(f"override {key}: event {index} (t = {event['time']} s) sets "
-                             f"{sorted(event['set'])}, not {field_name!r}")
-    return Scenario.from_dict(data, source=scenario.source)
-
-
 def _resolve(sweep: Sweep, spec: RunSpec):
-    return resolve_scenario(sweep.base_scenario(spec.parameters), spec.overrides(sweep))
+    from orchestration.scenario import load_scenario
+
+    return load_scenario(sweep.base_scenario(spec.parameters), spec.overrides(sweep))
 
 
 def _versions() -> dict:

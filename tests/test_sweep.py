@@ -6,8 +6,10 @@ import math
 
 import pytest
 
+from orchestration.scenario import load_scenario
+
 from orchestration.sweep import (SweepFileError, _open_results, best_point, csv_columns,
-                                 expand_runs, load_sweep, resolve_scenario, run_id,
+                                 expand_runs, load_sweep, run_id,
                                  summarise, sweep_from_table)
 
 BASE = {"scenario": "paper_afsc", "metrics": ["windows.whole.rms_error"]}
@@ -84,8 +86,7 @@ def test_shipped_sweeps_load_and_resolve(name):
     runs = expand_runs(sweep)
     assert len({r.run_id for r in runs}) == len(runs) > 1
     first = runs[0]
-    scenario = resolve_scenario(sweep.base_scenario(first.parameters),
-                                first.overrides(sweep))
+    scenario = load_scenario(sweep.base_scenario(first.parameters), first.overrides(sweep))
     for key, value in first.parameters.items():
         if key.startswith("controller."):
             assert scenario.components["controller"].parameters[key.split(".")[1]] == value
@@ -140,15 +141,15 @@ def test_repeated_choice_draws_run_once():
     assert sorted(r.parameters["a.x"] for r in expand_runs(sweep)) == [1, 2]
 
 
-def test_event_overrides():
-    scenario = resolve_scenario("paper", [("events.0.plant.payload_mass", 3.0),
-                                          ("events.0.time", 6.0)])
+def test_event_overrides_reach_the_scenario():
+    scenario = load_scenario("paper", [("events.0.plant.payload_mass", 3.0),
+                                       "events.0.time=6", "experiment.stop_time=7"])
     assert scenario.events[0].time == 6.0
     assert scenario.events[0].values["plant.payload_mass"] == 3.0
-    with pytest.raises(ValueError, match=r"events\.3\.time.*1 event"):
-        resolve_scenario("paper", [("events.3.time", 1.0)])
+    with pytest.raises(ValueError, match=r"events\.3\.time.*i < 1"):
+        load_scenario("paper", [("events.3.time", 1.0)])
     with pytest.raises(ValueError, match=r"events\.0\.plant\.m3.*payload_mass"):
-        resolve_scenario("paper", [("events.0.plant.m3", 1.0)])
+        load_scenario("paper", [("events.0.plant.m3", 1.0)])
 
 
 def write_csv(path, sweep, rows):
