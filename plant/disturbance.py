@@ -25,6 +25,9 @@ import numpy as np
 
 TWO_PI = 2.0 * math.pi
 
+RANDOM_BATCH = 256
+"""Random torques drawn per numpy call."""
+
 
 def _require(condition, name, value, requirement):
     if not condition:
@@ -95,12 +98,9 @@ class Friction:
     def active(self) -> bool:
         return self.viscous != 0.0 or self.coulomb != 0.0
 
-    def torques(self, qd1, qd2, qd3):
-        """Friction torques (N·m) on the three joints at speeds ``qd`` (rad/s)."""
-        v, c, w = self.viscous, self.coulomb, self.smoothing_speed
-        return (-v * qd1 - c * math.tanh(qd1 / w),
-                -v * qd2 - c * math.tanh(qd2 / w),
-                -v * qd3 - c * math.tanh(qd3 / w))
+    def torque(self, qd: float) -> float:
+        """Friction torque (N·m) on a joint turning at ``qd`` (rad/s)."""
+        return -self.viscous * qd - self.coulomb * math.tanh(qd / self.smoothing_speed)
 
 
 @dataclass(frozen=True)
@@ -136,12 +136,16 @@ class HighFrequencyTorque:
 class RandomTorque:
     """Seeded normal disturbance torque, one draw per internal step.
 
+    The draws come from a ``numpy.random.Generator`` (PCG64) in batches of
+    :data:`RANDOM_BATCH` (one numpy call per draw would cost more than the arm's dynamics);
+    the state is the generator's state before the current batch plus the position in it.
+
     Parameters
     ----------
     std : float
         Standard deviation (N·m) of each draw, >= 0.
     seed : int
-        Seed of the ``numpy.random.Generator`` (PCG64), >= 0.
+        Seed of the generator, >= 0.
     """
 
     def __init__(self, std: float = 0.0, seed: int = 0):
@@ -160,15 +164,27 @@ class RandomTorque:
     def reset(self) -> None:
         """Restart the sequence from the seed."""
         self._rng = np.random.Generator(np.random.PCG64(self.seed))
+        self._refill()
+
+    def _refill(self):
+        self._batch_start = self._rng.bit_generator.state
+        self._batch = (self.std * self._rng.standard_normal(RANDOM_BATCH)).tolist()
+        self._index = 0
 
     def draw(self) -> float:
         """Next disturbance torque (N·m)."""
-        return self.std * float(self._rng.standard_normal())
+        if self._index == RANDOM_BATCH:
+            self._refill()
+        value = self._batch[self._index]
+        self._index += 1
+        return value
 
     def get_state(self) -> dict:
-        """The generator state (JSON-serialisable)."""
-        return self._rng.bit_generator.state
+        """The position in the sequence (JSON-serialisable)."""
+        return {"batch_start": self._batch_start, "index": self._index}
 
     def set_state(self, state: dict) -> None:
-        """Restore a state from :meth:`get_state`."""
-        self._rng.bit_generator.state = state
+        """Restore a position from :meth:`get_state`."""
+        self._rng.bit_generator.state = state["batch_start"]
+        self._refill()
+        self._index = int(state["index"])

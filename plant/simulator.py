@@ -100,7 +100,8 @@ class PassiveArmSimulator:
         self._hf = self.hf_torque.active
         self._rubbing = self.friction.active
         self._random_active = self.random_torque_source.active
-        self._extras = self._uncertain or self._hf or self._rubbing
+        self._time_varying = self._uncertain or self._hf
+        self._time_terms_at = math.nan
         # Inputs of the current step.
         self._tau1 = 0.0
         self._payload_mass = 0.0
@@ -122,7 +123,8 @@ class PassiveArmSimulator:
         for name, value in zip(names, values):
             if not math.isfinite(value):
                 raise ValueError(f"{name} = {value!r} must be finite")
-        self._q1, self._q2, self._q3, self._qd1, self._qd2, self._qd3 = values
+        self._y = tuple(values)  # (q1, q2, q3, qd1, qd2, qd3)
+        self._forget_cached_terms()
         self._qdd1 = self._qdd2 = self._qdd3 = 0.0
         self._locked2 = self._locked3 = False
         self._slip_torque2 = self._slip_torque3 = 0.0
@@ -133,13 +135,13 @@ class PassiveArmSimulator:
         self.random_torque_source.reset()
         self._payload_mass = 0.0
         self._constants = self._arm_constants(0.0)
-        self._energy = self._energy_of(dynamics_terms(*values, self._constants))
+        self._energy = self._energy_of(dynamics_terms(*self._y, self._constants))
 
     def get_state(self) -> dict:
         """Everything the continuation depends on, as a JSON-serialisable dict."""
         return {
-            "q": [self._q1, self._q2, self._q3],
-            "qd": [self._qd1, self._qd2, self._qd3],
+            "q": list(self._y[:3]),
+            "qd": list(self._y[3:]),
             "qdd": [self._qdd1, self._qdd2, self._qdd3],
             "locked2": self._locked2,
             "locked3": self._locked3,
@@ -155,8 +157,8 @@ class PassiveArmSimulator:
         missing = [k for k in STATE_KEYS if k not in state]
         if missing:
             raise ValueError(f"state is missing {missing}")
-        self._q1, self._q2, self._q3 = (float(v) for v in state["q"])
-        self._qd1, self._qd2, self._qd3 = (float(v) for v in state["qd"])
+        self._y = tuple(float(v) for v in state["q"]) + tuple(float(v) for v in state["qd"])
+        self._forget_cached_terms()
         self._qdd1, self._qdd2, self._qdd3 = (float(v) for v in state["qdd"])
         self._locked2 = bool(state["locked2"])
         self._locked3 = bool(state["locked3"])
@@ -170,12 +172,12 @@ class PassiveArmSimulator:
     @property
     def q(self) -> tuple[float, float, float]:
         """Joint angles (rad)."""
-        return self._q1, self._q2, self._q3
+        return self._y[:3]
 
     @property
     def qd(self) -> tuple[float, float, float]:
         """Joint speeds (rad/s)."""
-        return self._qd1, self._qd2, self._qd3
+        return self._y[3:]
 
     @property
     def qdd(self) -> tuple[float, float, float]:
@@ -207,7 +209,7 @@ class PassiveArmSimulator:
     def tip(self) -> tuple[float, float]:
         """Tip position ``(x, y)`` (m)."""
         p = self.params
-        return joint_positions(self._q1, self._q2, self._q3, p.l1, p.l2, p.l3)[4:]
+        return joint_positions(*self._y[:3], p.l1, p.l2, p.l3)[4:]
 
     @property
     def energy(self) -> float:
@@ -232,46 +234,56 @@ class PassiveArmSimulator:
         payload_mass : float
             Mass (kg) added to the end-effector, >= 0.
         """
-        if not (-math.inf < tau1 < math.inf and 0.0 <= brake2 <= 1.0
-                and 0.0 <= brake3 <= 1.0 and 0.0 <= payload_mass < math.inf
-                and -math.inf < t < math.inf and 0.0 < dt < math.inf):
-            self._raise_bad_input(t, dt, tau1, brake2, brake3, payload_mass)
+        if not 0.0 < dt < math.inf:
+            raise ValueError(f"dt = {dt!r} must be finite and > 0")
         h = self.internal_step
         if dt < h * (1.0 - STEP_RATIO_TOLERANCE):
             raise ValueError(f"internal_step = {h!r} s is larger than the communication "
                              f"step dt = {dt!r} s")
+        self._set_inputs(t, tau1, brake2, brake3, payload_mass)
         n_steps = math.ceil(dt / h - STEP_RATIO_TOLERANCE)
-        self._tau1 = float(tau1)
-        if payload_mass != self._payload_mass:
-            self._payload_mass = float(payload_mass)
-            self._constants = self._arm_constants(self._payload_mass)
-        self._cap2 = self.brake2_capacity * brake2 if brake2 > 0.0 else 0.0
-        self._cap3 = self.brake3_capacity * brake3 if brake3 > 0.0 else 0.0
         for k in range(n_steps - 1):
             self._internal_step(t + k * h, h)
         self._internal_step(t + (n_steps - 1) * h, dt - (n_steps - 1) * h)
         self._update_outputs(t + dt)
 
-    @staticmethod
-    def _raise_bad_input(t, dt, tau1, brake2, brake3, payload_mass):
-        for name, value, ok in (
-                ("t", t, -math.inf < t < math.inf),
-                ("dt", dt, 0.0 < dt < math.inf),
-                ("tau1", tau1, -math.inf < tau1 < math.inf),
-                ("brake2", brake2, 0.0 <= brake2 <= 1.0),
-                ("brake3", brake3, 0.0 <= brake3 <= 1.0),
-                ("payload_mass", payload_mass, 0.0 <= payload_mass < math.inf)):
-            if not ok:
-                requirement = {"brake2": "in [0, 1]", "brake3": "in [0, 1]",
-                               "payload_mass": "finite and >= 0",
-                               "dt": "finite and > 0"}.get(name, "finite")
-                raise ValueError(f"{name} = {value!r} must be {requirement}")
+    def initialize(self, t: float, tau1: float, brake2: float = 0.0, brake3: float = 0.0,
+                   payload_mass: float = 0.0) -> None:
+        """Apply inputs at time ``t`` (s) without advancing, and compute the outputs.
+
+        The engaged brakes that can hold their joints lock (an ideal brake on a moving joint
+        stops it), so the accelerations and brake torques are those of the first step's
+        start. Arguments as for :meth:`step`.
+        """
+        self._set_inputs(t, tau1, brake2, brake3, payload_mass)
+        self._y = self._update_modes(t, self._y)
+        self._update_outputs(t)
+
+    def _set_inputs(self, t, tau1, brake2, brake3, payload_mass):
+        if not (-math.inf < tau1 < math.inf and 0.0 <= brake2 <= 1.0
+                and 0.0 <= brake3 <= 1.0 and 0.0 <= payload_mass < math.inf
+                and -math.inf < t < math.inf):
+            for name, value, ok, requirement in (
+                    ("t", t, -math.inf < t < math.inf, "finite"),
+                    ("tau1", tau1, -math.inf < tau1 < math.inf, "finite"),
+                    ("brake2", brake2, 0.0 <= brake2 <= 1.0, "in [0, 1]"),
+                    ("brake3", brake3, 0.0 <= brake3 <= 1.0, "in [0, 1]"),
+                    ("payload_mass", payload_mass, 0.0 <= payload_mass < math.inf,
+                     "finite and >= 0")):
+                if not ok:
+                    raise ValueError(f"{name} = {value!r} must be {requirement}")
+        self._tau1 = float(tau1)
+        if payload_mass != self._payload_mass:
+            self._payload_mass = float(payload_mass)
+            self._constants = self._arm_constants(self._payload_mass)
+            self._forget_cached_terms()
+        self._cap2 = self.brake2_capacity * brake2 if brake2 > 0.0 else 0.0
+        self._cap3 = self.brake3_capacity * brake3 if brake3 > 0.0 else 0.0
 
     def _internal_step(self, t, h):
         if self._random_active:
             self._random_torque = self.random_torque_source.draw()
-        y = self._update_modes(t, (self._q1, self._q2, self._q3,
-                                   self._qd1, self._qd2, self._qd3))
+        y = self._update_modes(t, self._y)
         remaining = h
         events = 0
         while True:
@@ -289,11 +301,21 @@ class PassiveArmSimulator:
             if remaining <= EVENT_TIME_TOLERANCE * self.internal_step:
                 y_end = y
                 break
-        self._q1, self._q2, self._q3, self._qd1, self._qd2, self._qd3 = y_end
+        self._y = y_end
 
     def _arm_constants(self, payload_mass):
         p = self.params
         return arm_constants(p.l1, p.l2, p.l3, p.m1, p.m2, p.m3 + payload_mass, p.g_plane)
+
+    def _update_time_terms(self, t):
+        """Uncertainty factors and sinusoidal torque at ``t`` (the RK4 stages and the
+        outputs share times, so each is computed about twice a step)."""
+        self._time_terms_at = t
+        self._c_factor, self._tau_factor = self.uncertainty.factors(t)
+        self._hf_value = self.hf_torque.torque(t) if self._hf else 0.0
+
+    def _forget_cached_terms(self):
+        self._terms_state = self._terms = None
 
     def _accelerations(self, t, q1, q2, q3, qd1, qd2, qd3, terms=None):
         """``(qdd1, qdd2, qdd3, reaction2, reaction3)`` in the current locking mode.
@@ -306,20 +328,22 @@ class PassiveArmSimulator:
         tau1 = self._tau1 + self._random_torque
         tau2 = self._slip_torque2
         tau3 = self._slip_torque3
-        if self._extras:
-            if self._uncertain:
-                c_factor, tau_factor = self.uncertainty.factors(t)
-                c1 *= c_factor
-                c2 *= c_factor
-                c3 *= c_factor
-                tau1 = self._tau1 * tau_factor + self._random_torque
-            if self._hf:
-                tau1 += self.hf_torque.torque(t)
-            if self._rubbing:
-                f1, f2, f3 = self.friction.torques(qd1, qd2, qd3)
-                tau1 += f1
-                tau2 += f2
-                tau3 += f3
+        if self._time_varying:
+            if t != self._time_terms_at:
+                self._update_time_terms(t)
+            c_factor = self._c_factor
+            c1 *= c_factor
+            c2 *= c_factor
+            c3 *= c_factor
+            tau1 = self._tau1 * self._tau_factor + self._random_torque + self._hf_value
+        if self._rubbing:
+            # A locked joint does not turn: its friction is zero (and in its reaction).
+            friction = self.friction.torque
+            tau1 += friction(qd1)
+            if not self._locked2:
+                tau2 += friction(qd2)
+            if not self._locked3:
+                tau3 += friction(qd3)
         return constrained_accelerations(m11, m12, m13, m22, m23, m33, tau1 - c1,
                                          tau2 - c2, tau3 - c3, self._locked2,
                                          self._locked3)
@@ -328,7 +352,8 @@ class PassiveArmSimulator:
         q1, q2, q3, v1, v2, v3 = y
         acc = self._accelerations
         hh = 0.5 * h
-        a1, a2, a3, _, _ = acc(t, q1, q2, q3, v1, v2, v3)
+        a1, a2, a3, _, _ = acc(t, q1, q2, q3, v1, v2, v3,
+                               self._terms if y is self._terms_state else None)
         u1, u2, u3 = v1 + hh * a1, v2 + hh * a2, v3 + hh * a3
         b1, b2, b3, _, _ = acc(t + hh, q1 + hh * v1, q2 + hh * v2, q3 + hh * v3, u1, u2, u3)
         w1, w2, w3 = v1 + hh * b1, v2 + hh * b2, v3 + hh * b3
@@ -454,8 +479,10 @@ class PassiveArmSimulator:
         return earliest
 
     def _update_outputs(self, t):
-        y = (self._q1, self._q2, self._q3, self._qd1, self._qd2, self._qd3)
+        y = self._y
         terms = dynamics_terms(*y, self._constants)
+        # The next step's first RK4 stage is at this state: reuse the terms there.
+        self._terms_state, self._terms = y, terms
         (self._qdd1, self._qdd2, self._qdd3, reaction2,
          reaction3) = self._accelerations(t, *y, terms)
         self._brake2_torque = reaction2 if self._locked2 else self._slip_torque2
@@ -463,8 +490,8 @@ class PassiveArmSimulator:
         self._energy = self._energy_of(terms)
 
     def _energy_of(self, terms):
-        return (kinetic_energy_of(*terms[:6], self._qd1, self._qd2, self._qd3)
-                + potential_energy_of(self._q1, self._q2, self._q3, self._constants))
+        return (kinetic_energy_of(*terms[:6], *self._y[3:])
+                + potential_energy_of(*self._y[:3], self._constants))
 
 
 def _locate_crossing(g, h_end, g_end, y_end, tolerance):

@@ -310,3 +310,23 @@ def test_bad_initial_state_names_the_variable():
         sim.reset((0.0, math.nan, 0.0))
     with pytest.raises(ValueError, match=r"\bqd3_0 = inf"):
         sim.reset((0.0, 0.0, 0.0), (0.0, 0.0, math.inf))
+
+
+def test_initialize_gives_the_outputs_of_the_first_step_start():
+    from plant.reduced import reduced_model
+
+    sim = PassiveArmSimulator(VERTICAL, brake2_capacity=100.0)
+    q0, qd0 = (0.2, 0.3, -0.4), (0.5, 0.0, 0.7)
+    sim.reset(q0, qd0)
+    sim.initialize(0.0, 4.0, 1.0, 0.0)
+    assert sim.locked2 and sim.q == q0 and sim.qd == qd0
+    f, b = reduced_model(3, q0, qd0, VERTICAL)
+    assert sim.qdd[2] == pytest.approx(f + b * 4.0, rel=1e-12)
+    state = sim.get_state()
+    sim.initialize(0.0, 4.0, 1.0, 0.0)
+    assert sim.get_state() == state
+    stepped = PassiveArmSimulator(VERTICAL, brake2_capacity=100.0)
+    stepped.reset(q0, qd0)
+    for s in (sim, stepped):
+        s.step(0.0, DT, 4.0, 1.0, 0.0)
+    assert sim.get_state() == stepped.get_state()
