@@ -9,7 +9,9 @@ class IdealActuator(Actuator):
     """An ideal, lossless torque source: τ = sat(command, ±tau_max).
 
     There is no motor, so ``current`` and ``voltage`` are 0 and ``power`` is the
-    mechanical power τ ω delivered to the joint (what a lossless drive would draw).
+    mechanical power τ ω delivered to the joint (what a lossless drive would draw). Like
+    every actuator it starts at rest (no torque before the first step); a step applies
+    the command held over it.
 
     Parameters
     ----------
@@ -20,9 +22,6 @@ class IdealActuator(Actuator):
     def __init__(self, tau_max: float = 100.0):
         super().__init__()
         self.tau_max = positive("IdealActuator", "tau_max", tau_max)
-
-    def initialize(self, command, omega, q):
-        self.step(0.0, 1.0, command, omega, q)
 
     def step(self, t, dt, command, omega, q):
         self.check_inputs(dt, command, omega, q)
