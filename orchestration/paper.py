@@ -168,6 +168,11 @@ def extra_findings(entry: RunEntry, result) -> list[str]:
         at_limit = float(np.mean(np.abs(np.asarray(u, float)) >= 0.999 * float(tau_max)))
         lines.append(f"torque at its limit {fmt(float(tau_max))} N·m for "
                      f"{fmt(100.0 * at_limit, 3)} % of the samples")
+    singular = result.signals.get("controller.singular")
+    if singular is not None and len(singular) and np.any(np.asarray(singular) > 0.5):
+        share = float(np.mean(np.asarray(singular) > 0.5))
+        lines.append(f"controller lost the coupling (singular = 1, torque held) in "
+                     f"{fmt(100.0 * share, 3)} % of the samples")
     inclination = float(plant.get("inclination", 0.0))
     if inclination != 0.0:
         lines.append(f"plane inclination {fmt(inclination)} rad: joint 1 drift "
