@@ -33,6 +33,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Initial
 
 PARAMETER = "parameter"
+INITIALIZING_GETTERS = ("get_real", "get_integer", "get_boolean")
 INPUT = "input"
 OUTPUT = "output"
 
@@ -184,7 +185,33 @@ class CoreSlave(Fmi2Slave):
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.start_time = start_time
 
+    def enter_initialization_mode(self):
+        # FMI 2.0 lets an importer read outputs in initialization mode, and libcosim and
+        # fmpy's container FMU do, to pass initial values along connections before
+        # exitInitializationMode. pythonfmu computes nothing on a get, so until
+        # initialization ends a get first rebuilds the core from the parameters and inputs
+        # set so far. The getters are bound on the instance, so step-mode gets cost nothing.
+        for name in INITIALIZING_GETTERS:
+            setattr(self, name, self._initializing_getter(getattr(type(self), name)))
+
+    def _initializing_getter(self, get):
+        def initializing_get(vrs):
+            try:
+                self.check_finite(PARAMETER)
+                self.check_finite(INPUT)
+                self.create_core()
+                self.update_outputs()
+            except ValueError:
+                # Values may be half set while initializing; exitInitializationMode
+                # raises the definitive error naming the bad one.
+                pass
+            return get(self, vrs)
+
+        return initializing_get
+
     def exit_initialization_mode(self):
+        for name in INITIALIZING_GETTERS:
+            self.__dict__.pop(name, None)
         try:
             self.check_finite(PARAMETER)
             self.check_finite(INPUT)

@@ -66,13 +66,14 @@ def _instance(fmu, name):
 
 
 def _run(slave, io, t0, step, n):
-    """n steps from t0 with every Real input wobbling around its start value."""
+    """n steps from t0 with every Real input wobbling between 0.9 and 1 times its start
+    value (inside any range the start value is in, e.g. a brake command in [0, 1])."""
     inputs, outputs = io
     trajectory = []
     for k in range(n):
         t = t0 + k * step
         for reference, start in inputs:
-            slave.setReal([reference], [start + 0.1 * max(1.0, abs(start)) * math.sin(40 * t)])
+            slave.setReal([reference], [start * (1.0 - 0.05 * (1.0 + math.sin(40 * t)))])
         slave.doStep(t, step)
         trajectory.append(slave.getReal(outputs))
     return trajectory
@@ -113,3 +114,26 @@ def test_two_instances_in_one_process_are_independent(fmu):
     for s in (a, b):
         s.terminate()
         s.freeInstance()
+
+
+def test_outputs_follow_parameters_and_inputs_in_initialization_mode(fmu_paths):
+    """Importers such as libcosim and fmpy's container FMU read outputs before
+    exitInitializationMode to pass initial values along connections."""
+    if "PassiveArm" not in fmu_paths:
+        pytest.skip("no PassiveArm FMU yet")
+    fmu = fmu_paths["PassiveArm"]
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="init")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.setReal([vr["q3_0"]], [0.7])
+    assert slave.getReal([vr["q3"]]) == [0.7]
+    slave.setReal([vr["q3_0"]], [-0.2])
+    assert slave.getReal([vr["q3"]]) == [-0.2]
+    slave.exitInitializationMode()
+    assert slave.getReal([vr["q3"]]) == [-0.2]
+    slave.terminate()
+    slave.freeInstance()
