@@ -117,7 +117,21 @@ def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
         written.append(_save(fig, out_dir / fname))
 
     q_name = f"plant.q{joint}"
-    if _has(sig, q_name, "controller.q_ref"):
+    params = ((scenario or {}).get("components", {}).get("controller", {})
+              .get("parameters", {})) if isinstance(scenario, dict) else {}
+    point_to_point = int(params.get("mode", 3)) == 0
+    if point_to_point and _has(sig, "plant.q1", "plant.q2", "plant.q3"):
+        fig, ax = _new_axes(f"Point-to-point: joints, targets (dotted) and the reference of "
+                            f"the joint being positioned, {label}{suffix}", "angle (rad)")
+        for i in (1, 2, 3):
+            line, = ax.plot(t, sig[f"plant.q{i}"], linewidth=0.9, label=f"q{i}")
+            ax.axhline(float(params.get(f"target_q{i}", 0.0)), color=line.get_color(),
+                       linestyle=":", linewidth=0.9)
+        if "controller.q_ref" in sig:
+            ax.plot(t, sig["controller.q_ref"], "k--", linewidth=0.7, label="q_ref")
+        ax.legend(fontsize=8, loc="best")
+        written.append(_save(fig, out_dir / "tracking.png"))
+    elif _has(sig, q_name, "controller.q_ref"):
         single("tracking.png", f"Tracking of joint {joint}", "angle (rad)",
                [(q_name, f"q{joint}", "-"), ("controller.q_ref", "q_ref", "--")])
     if _has(sig, "controller.tau1_cmd"):
@@ -132,9 +146,13 @@ def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
     if _is_adaptive(sig):
         single("theta.png", "Fuzzy output centres θ (update of eq. 4.15.2)", "θ (rad/s²)",
                [(n, THETA_NAMES[i], "-") for i, n in enumerate(_theta_names(sig))])
+    brakes = [n for n in ("controller.brake2_cmd", "controller.brake3_cmd") if n in sig]
+    if brakes and any(np.ptp(np.asarray(sig[n], float)) > 0 for n in brakes):
+        single("brakes.png", "Brake commands (1 engaged, 0 released)", "command (-)",
+               [(n, n.split(".")[1], "-") for n in brakes], drawstyle="steps-post")
     internal = [(f"plant.q{i}", f"q{i}", "-") for i in (1, 2, 3)
                 if i != joint and f"plant.q{i}" in sig]
-    if internal:
+    if internal and not point_to_point:
         single("internal_joints.png", "Joints not tracked (joint 1: internal dynamics)",
                "angle (rad)", internal)
     return written

@@ -77,3 +77,13 @@ def test_animation_needs_the_joint_angles(tmp_path):
     del run["signals"]["plant.q2"]
     with pytest.raises(ValueError, match="plant.q2"):
         animation.write_animation(run, tmp_path / "arm.gif")
+
+
+def test_point_to_point_figures_show_every_joint_and_the_brakes(tmp_path):
+    run = synthetic_run(adaptive=False)
+    run["scenario"] = {**SCENARIO, "components": {
+        **SCENARIO["components"], "controller": {"parameters": {"mode": 0, "target_q1": 0.5}}}}
+    run["signals"]["controller.brake3_cmd"] = (run["time"] > 0.5).astype(float)
+    names = [p.name for p in plots.write_figures(run, tmp_path)]
+    assert "tracking.png" in names and "brakes.png" in names
+    assert "internal_joints.png" not in names
