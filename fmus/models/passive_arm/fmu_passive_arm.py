@@ -78,13 +78,6 @@ class PassiveArm(CoreSlave):
         output("energy", "J", "kinetic plus potential energy, payload included"),
     )
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.start_time = 0.0
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self.start_time = start_time
-
     def _capacity(self, name):
         value = getattr(self, name)
         if value < 0.0:
