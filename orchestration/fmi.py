@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import atexit
 import hashlib
-import os
+import itertools
 import shutil
+import weakref
 from ctypes import byref
 from functools import lru_cache
 from pathlib import Path
@@ -35,20 +36,40 @@ def status_name(status: int) -> str:
     return f"status {status}"
 
 
+def _route_message(environment, instance_name, status, category, message):
+    logger = _LOGGERS.get(environment or 0)
+    if logger is not None:
+        logger._log(environment, instance_name, status, category, message)
+
+
+# fmpy's logger proxy (which formats the printf-style varargs) keeps ONE process-wide
+# target, the logger of the last callbacks it was given. So every FmuLogger hands it the
+# same never-freed function, which routes each message by the componentEnvironment the
+# FMU passes back to the FmuLogger it belongs to: no message goes to another instance's
+# logger, and the proxy never calls a freed callback.
+_LOGGERS: "weakref.WeakValueDictionary[int, FmuLogger]" = weakref.WeakValueDictionary()
+_LOGGER_KEYS = itertools.count(1)
+_ROUTE = fmi2CallbackLoggerTYPE(_route_message)
+_ALLOCATE = fmi2CallbackAllocateMemoryTYPE(calloc)
+_FREE = fmi2CallbackFreeMemoryTYPE(free)
+
+
 class FmuLogger:
     """Collects an FMU instance's log messages, so errors can quote the FMU's own text.
 
-    Pass :attr:`callbacks` to ``FMU2Slave.instantiate(loggingOn=True, callbacks=...)``.
+    Pass :attr:`callbacks` to ``FMU2Slave.instantiate(loggingOn=True, callbacks=...)``;
+    keep the logger alive as long as the instance.
     """
 
     def __init__(self):
         self.messages: list[tuple[str, str, str, str]] = []
-        self._logger = fmi2CallbackLoggerTYPE(self._log)
+        self._key = next(_LOGGER_KEYS)
+        _LOGGERS[self._key] = self
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = self._logger
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        # fmpy's proxy formats the printf-style varargs of the FMI logger signature.
+        self.callbacks.logger = _ROUTE
+        self.callbacks.allocateMemory = _ALLOCATE
+        self.callbacks.freeMemory = _FREE
+        self.callbacks.componentEnvironment = self._key
         addLoggerProxy(byref(self.callbacks))
 
     def _log(self, _env, instance_name, status, category, message):
@@ -190,15 +211,3 @@ class FmuInstance:
         except Exception:  # noqa: BLE001
             pass
         self.component = None
-
-
-def check_fmu_file(path) -> Path:
-    """``path`` as a Path, or ``FileNotFoundError`` naming it."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"FMU {path} not found")
-    return path
-
-
-__all__ = ["FMI2_STATUS", "FmuInstance", "FmuLogger", "check_fmu_file", "fmu_sha256",
-           "model_description", "status_name", "unit_of", "os"]

@@ -34,8 +34,10 @@ def closes(monkeypatch):
 
 def faulty_scenario(fmu_dir, scheme="gauss-seidel", **parameters):
     scenario = closed_loop_scenario(fmu_dir, scheme, 0.01, 0.2)
-    scenario["components"]["faulty"] = {"fmu": str(fmu_dir / "ToyFaulty.fmu"),
-                                        "parameters": parameters}
+    # Declared (so instantiated) first: its log must not go to a later instance's logger.
+    scenario["components"] = {"faulty": {"fmu": str(fmu_dir / "ToyFaulty.fmu"),
+                                         "parameters": parameters},
+                              **scenario["components"]}
     scenario["connections"].append("controller.u -> faulty.u")
     return scenario
 
