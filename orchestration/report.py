@@ -387,6 +387,12 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
     else:
         lines += ["Each rule is applied to the metrics above, for each AFSC set against the "
                   "CSMC run; the numbers after the verdict are those the rule compares.", ""]
+        for a in afsc_runs:
+            judged = judge_claims(a, csmc)
+            held = [v["key"] for v in judged if v["verdict"] == REPRODUCED]
+            lines.append(f"- {a.label}: {len(held)} of {len(judged)} claims reproduced"
+                         + (f" ({', '.join(held)})" if held else ""))
+        lines.append("")
         lines += claims_table(csmc, afsc_runs) + [""]
     if extras:
         lines += ["## Beyond the paper", ""]
