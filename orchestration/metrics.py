@@ -8,8 +8,9 @@ payload change in the paper scenario):
   the recorded samples.
 - ``iae`` (rad·s): ∫|e| dt, trapezoidal.
 - ``settling_time`` (s, from the window's start): the first time after which |e| stays
-  inside :data:`SETTLING_BAND_RAD` until the window ends; ``None`` when |e| is outside the
-  band at the window's last sample (never settled), 0 when it never leaves it.
+  inside :data:`SETTLING_BAND_RAD` until the window ends, for at least
+  :data:`SETTLING_MIN_DWELL_S`; ``None`` when it does not (never settled: outside the band
+  at the end, or only passing through it just before the end), 0 when it never leaves it.
 - ``tv_u`` (N·m): total variation Σ|u[k+1] - u[k]| of ``controller.tau1_cmd`` at the
   recorded interval (record at the controller's sample period to see every switch).
 - ``max_abs_u``, ``rms_u`` (N·m).
@@ -31,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 SETTLING_BAND_RAD = 0.02
+SETTLING_MIN_DWELL_S = 1.0
 HF_CUTOFF_HZ = 10.0
 TORQUE_SIGNAL = "controller.tau1_cmd"
 ERROR_SIGNAL = "controller.e"
@@ -62,26 +64,45 @@ def iae(time, e) -> float:
     return float(np.sum(0.5 * (a[1:] + a[:-1]) * np.diff(time)))
 
 
-def settling_time(time, e, band=SETTLING_BAND_RAD):
-    """Time from ``time[0]`` after which |e| stays within ``band`` to the last sample.
+def settling_time(time, e, band=SETTLING_BAND_RAD, min_dwell=SETTLING_MIN_DWELL_S,
+                  end=None):
+    """Time from ``time[0]`` after which |e| stays within ``band`` to the window's end.
+
+    Parameters
+    ----------
+    time, e : array_like
+        Samples of the window.
+    band : float
+        Band on |e| (> 0), in the unit of ``e``.
+    min_dwell : float
+        Shortest time (s, >= 0) inside the band before ``end`` that counts as settled, so
+        an oscillating error crossing zero just before the end is not "settled".
+    end : float, optional
+        End of the window (s); default the last sample's time.
 
     Returns
     -------
     float or None
-        0.0 if |e| never leaves the band, ``None`` if it is outside at the last sample.
+        0.0 if |e| never leaves the band, ``None`` if it does not settle.
     """
     time, e = _as_array("time", time), _as_array("e", e)
     if not band > 0.0:
         raise ValueError(f"band = {band!r} must be > 0")
+    if not min_dwell >= 0.0:
+        raise ValueError(f"min_dwell = {min_dwell!r} must be >= 0")
     if time.size == 0:
         return None
+    end = float(time[-1]) if end is None else float(end)
     outside = ~(np.abs(e) <= band)  # NaN counts as outside
     if outside[-1]:
         return None
     if not outside.any():
         return 0.0
-    last_outside = int(np.flatnonzero(outside)[-1])
-    return float(time[last_outside + 1] - time[0])
+    settled_at = float(time[int(np.flatnonzero(outside)[-1]) + 1])
+    # Rounding slack: a dwell of exactly min_dwell on a sampled grid counts.
+    if end - settled_at < min_dwell - 1e-9 * max(1.0, abs(end)):
+        return None
+    return settled_at - float(time[0])
 
 
 def total_variation(u) -> float:
@@ -123,8 +144,10 @@ def high_frequency_share(time, u, cutoff_hz=HF_CUTOFF_HZ) -> float:
     return float(power[freq > cutoff_hz].sum() / total)
 
 
-def window_metrics(time, e, u, band=SETTLING_BAND_RAD, cutoff_hz=HF_CUTOFF_HZ) -> dict:
-    """Every metric of :data:`WINDOW_METRICS` on one window's samples."""
+def window_metrics(time, e, u, band=SETTLING_BAND_RAD, cutoff_hz=HF_CUTOFF_HZ,
+                   end=None) -> dict:
+    """Every metric of :data:`WINDOW_METRICS` on one window's samples (``end``: the
+    window's end time, default its last sample)."""
     time, e, u = _as_array("time", time), _as_array("e", e), _as_array("u", u)
     if not (time.size == e.size == u.size):
         raise ValueError(f"time, e and u lengths differ: {time.size}, {e.size}, {u.size}")
@@ -132,7 +155,7 @@ def window_metrics(time, e, u, band=SETTLING_BAND_RAD, cutoff_hz=HF_CUTOFF_HZ) -
         "rms_error": rms(e),
         "max_abs_error": float(np.max(np.abs(e))) if e.size else math.nan,
         "iae": iae(time, e),
-        "settling_time": settling_time(time, e, band),
+        "settling_time": settling_time(time, e, band, end=end),
         "tv_u": total_variation(u),
         "max_abs_u": float(np.max(np.abs(u))) if u.size else math.nan,
         "rms_u": rms(u),
@@ -245,7 +268,8 @@ def compute_metrics(result, scenario=None, band=SETTLING_BAND_RAD,
         # Half-open windows [a, b), the last one closed, so each sample counts once.
         mask = (time >= a) & ((time <= b) if last else (time < b))
         per_window[name] = {"start": a, "end": b,
-                            **window_metrics(time[mask], e[mask], u[mask], band, cutoff_hz)}
+                            **window_metrics(time[mask], e[mask], u[mask], band, cutoff_hz,
+                                             end=b)}
     drift = {f"q{i}": _drift(signals[f"plant.q{i}"]) for i in (1, 2, 3)
              if f"plant.q{i}" in signals and len(signals[f"plant.q{i}"])}
     return {
@@ -256,8 +280,10 @@ def compute_metrics(result, scenario=None, band=SETTLING_BAND_RAD,
             "error": f"e = q{joint} - q_ref (rad), from {ERROR_SIGNAL}",
             "torque": f"u = {TORQUE_SIGNAL} (N·m)",
             "settling_band_rad": band,
+            "settling_min_dwell_s": SETTLING_MIN_DWELL_S,
             "settling_time": "s from the window start until |e| stays <= band to the "
-                             "window end; null = not settled",
+                             "window end, for at least the minimum dwell; null = not "
+                             "settled",
             "hf_cutoff_hz": cutoff_hz,
             "hf_share_u": "power of the linearly detrended u above the cut-off over all "
                           "non-DC power, FFT periodogram",

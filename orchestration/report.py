@@ -372,8 +372,9 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
     after = after_name(entries[0].metrics)
     lines += [f"Whole run unless marked *after* (window `{after}`, from the last event to "
               f"the end). Settling band |e| <= {fmt(defs.get('settling_band_rad'))} rad; "
-              f"settling times are from the window's start, `never` = outside the band at "
-              f"the end. Torque power cut-off {fmt(defs.get('hf_cutoff_hz'))} Hz "
+              f"settling times are from the window's start and need at least "
+              f"{fmt(defs.get('settling_min_dwell_s'))} s inside the band before the "
+              f"window's end; `never` = not settled. Torque power cut-off {fmt(defs.get('hf_cutoff_hz'))} Hz "
               f"({defs.get('hf_share_u', '')}). tv_u: {defs.get('tv_u', '')}.", ""]
     lines += metrics_table(entries) + [""]
     failed = [e for e in entries if e.status != "ok"]

@@ -22,8 +22,11 @@ def test_settling_time_band_and_edge_cases():
     t = np.arange(6.0)
     e = [1.0, 0.5, 0.01, 0.03, 0.01, 0.0]
     # Last sample outside 0.02 is t = 3, so it stays inside from t = 4 on.
-    assert m.settling_time(t, e, band=0.02) == pytest.approx(4.0)
+    assert m.settling_time(t, e, band=0.02, min_dwell=1.0) == pytest.approx(4.0)
     assert m.settling_time(t, e, band=0.05) == pytest.approx(2.0)
+    # Inside only from t = 4 to the end at 5: too short for a 1.5 s dwell.
+    assert m.settling_time(t, e, band=0.02, min_dwell=1.5) is None
+    assert m.settling_time(t, e, band=0.02, min_dwell=1.5, end=5.5) == pytest.approx(4.0)
     assert m.settling_time(t, [0.0] * 6, band=0.02) == 0.0
     assert m.settling_time(t, [0.0] * 5 + [0.1], band=0.02) is None
     assert m.settling_time(t, [0.0] * 5 + [math.nan], band=0.02) is None
@@ -31,6 +34,8 @@ def test_settling_time_band_and_edge_cases():
     assert m.settling_time(t + 10.0, e, band=0.02) == pytest.approx(4.0)
     with pytest.raises(ValueError, match="band"):
         m.settling_time(t, e, band=0.0)
+    with pytest.raises(ValueError, match="min_dwell"):
+        m.settling_time(t, e, min_dwell=-1.0)
 
 
 @pytest.mark.parametrize("a_low, a_high, share", [
