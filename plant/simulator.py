@@ -38,6 +38,9 @@ MAX_EVENTS_PER_STEP = 50
 EVENT_TIME_TOLERANCE = 1e-12
 """Event location tolerance, relative to the internal step."""
 
+MAX_LOCATE_ITERATIONS = 100
+"""Bound on the root-finding iterations of one event (it converges in about ten)."""
+
 STEP_RATIO_TOLERANCE = 1e-9
 """Relative slack when comparing the communication step with the internal step."""
 
@@ -514,7 +517,9 @@ def _locate_crossing(g, h_end, g_end, y_end, tolerance):
         else:
             return hi, y_hi
     side = 0
-    while hi - lo > tolerance:
+    for _ in range(MAX_LOCATE_ITERATIONS):
+        if hi - lo <= tolerance:
+            break
         x = hi - g_hi * (hi - lo) / (g_hi - g_lo)
         if not lo < x < hi:
             x = 0.5 * (lo + hi)

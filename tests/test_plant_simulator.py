@@ -148,6 +148,24 @@ def test_stop_inside_a_step_is_located_accurately():
     np.testing.assert_allclose(finals[0], finals[1], rtol=0.0, atol=1e-9)
 
 
+def test_lock_breaking_inside_a_step_is_located_accurately():
+    """Links swing down in a vertical plane with joint 3 ideally locked and brake 2 of
+    5 N·m: the torque joint 2 needs grows with the swing until the brake gives way after
+    0.1-1 s; 1 ms and 0.1 ms internal steps agree on the motion after that."""
+    finals = []
+    for internal_step in (1e-3, 1e-4):
+        sim = PassiveArmSimulator(VERTICAL, brake2_capacity=5.0, internal_step=internal_step)
+        sim.reset((1.2, -0.3, 0.4))
+        rows = np.array(run(sim, 1.0, brake2=1.0, brake3=1.0, record=True))
+        slipping = np.flatnonzero(rows[:, 4] != 0.0)
+        assert 100 < slipping[0] < 990
+        assert np.all(rows[:slipping[0], 1] == -0.3)
+        assert np.all(np.abs(rows[:slipping[0], 9]) <= 5.0)
+        assert np.all(np.abs(rows[slipping[0]:, 9]) == 5.0)
+        finals.append(np.array(sim.q + sim.qd))
+    np.testing.assert_allclose(finals[0], finals[1], rtol=0.0, atol=1e-9)
+
+
 def test_ideal_brake_engaging_on_moving_joint_stops_it_conserving_other_momenta():
     sim = PassiveArmSimulator(HORIZONTAL, internal_step=1e-9)
     q0, qd0 = (0.1, 0.7, -0.5), (0.4, 1.2, -0.8)
