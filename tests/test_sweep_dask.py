@@ -2,8 +2,7 @@
 
 Short co-simulations (0.3 s simulated, the payload event moved to 0.15 s). One module
 cluster of 2 worker processes is shared (submitted to by address, so the FMUs travel as
-an uploaded bundle); the embedded-cluster path runs in the CLI subprocess and in the
-worker-death test.
+an uploaded bundle); the embedded-cluster path runs in the CLI subprocess.
 """
 
 import csv
@@ -41,10 +40,14 @@ def fmu_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def scheduler():
+    import dask
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as cluster:
+    # A task is failed after killing 2 workers (the default 4 would cost 4 restarts).
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                               dashboard_address=":0")
+    with cluster:
         yield cluster.scheduler_address
 
 
@@ -119,15 +122,17 @@ def test_resume_after_truncation_completes_without_duplicates(laws_by_payload, s
 
 def test_killed_cli_sweep_resumes(tmp_path, scheduler, fmu_dir):
     sweep_file = tmp_path / "seeds.toml"
+    # Runs long enough (1 s simulated) that the kill lands between the first rows and the
+    # last; the CLI's embedded cluster has a single worker to start quickly.
     sweep_file.write_text(
-        f'scenario = "paper_afsc"\nset = {json.dumps(SHORT)}\n'
-        f'metrics = {json.dumps(METRICS[:1])}\n'
+        'scenario = "paper_afsc"\nset = ["experiment.stop_time=1", "events.0.time=0.5"]\n'
+        'metrics = ["windows.whole.rms_error"]\n'
         '[grid]\n"controller.gamma" = [0.07, 0.5]\n'
-        '[repetitions]\ncount = 5\nparameter = "plant.disturbance_seed"\n')
+        '[repetitions]\ncount = 6\nparameter = "plant.disturbance_seed"\n')
     out = tmp_path / "out"
     process = subprocess.Popen(
         [sys.executable, "-m", "orchestration.sweep", "sweep", str(sweep_file), "--workers",
-         "2", "--out", str(out), "--fmu-dir", str(fmu_dir), "--quiet"],
+         "1", "--out", str(out), "--fmu-dir", str(fmu_dir), "--quiet"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     csv_path = out / "sweep.csv"
     deadline = time.monotonic() + 120
@@ -143,11 +148,11 @@ def test_killed_cli_sweep_resumes(tmp_path, scheduler, fmu_dir):
     _, stderr = process.communicate()
     assert process.returncode == -signal.SIGKILL, stderr.decode()[-2000:]
     before = read_rows(csv_path)
-    assert 2 <= len(before) < 10
+    assert 2 <= len(before) < 12
     summary = run_sweep(sweep_file, out, scheduler=scheduler, resume=True, fmu_dir=fmu_dir)
     after = read_rows(csv_path)
-    assert summary.runs == len(after) == len({r["run_id"] for r in after}) == 10
-    assert summary.executed == 10 - len(before) and summary.failed == 0
+    assert summary.runs == len(after) == len({r["run_id"] for r in after}) == 12
+    assert summary.executed == 12 - len(before) and summary.failed == 0
     assert after[:len(before)] == before
 
 
@@ -174,10 +179,10 @@ def kill_marked_runs(request, fmu_source):
     return execute_run(request, fmu_source)
 
 
-def test_worker_deaths_retry_then_fail_the_run(tmp_path, fmu_dir):
-    sweep = tiny(scenario="paper_afsc", retries=1,
-                 grid={"controller.gamma": [0.07, KILL_GAMMA, 0.3]})
-    summary = run_sweep(sweep, tmp_path, workers=2, fmu_dir=fmu_dir, task=kill_marked_runs)
+def test_worker_deaths_retry_then_fail_the_run(tmp_path, scheduler, fmu_dir):
+    sweep = tiny(scenario="paper_afsc", grid={"controller.gamma": [0.07, KILL_GAMMA, 0.3]})
+    summary = run_sweep(sweep, tmp_path, scheduler=scheduler, fmu_dir=fmu_dir,
+                        task=kill_marked_runs)
     with (tmp_path / "sweep.csv").open(newline="") as handle:
         rows = {r["controller.gamma"]: r for r in csv.DictReader(handle)}
     assert summary.runs == 3 and summary.failed == 1
