@@ -192,25 +192,25 @@ def event_input(scenario, container_fmu: Path) -> np.ndarray | None:
     Returns
     -------
     numpy structured array or None
-        ``time`` and one column per ``component.variable`` that an event sets, starting at
-        t = 0 with the container's start value; ``None`` when there are no events.
+        ``time`` and one column per free input of the container (every one, so fmpy sets
+        them all), from t = 0 at the container's start values; ``None`` when there are no
+        events.
     """
     resolved = scenario_dict(scenario)
     events = sorted(resolved.get("events", []), key=lambda e: float(e["time"]))
-    columns = sorted({k for e in events for k in e["set"]})
-    if not columns:
+    if not events:
         return None
     free_inputs = {v.name: v for v in read_model_description(str(container_fmu)).modelVariables
                    if v.causality == "input"}
-    for column in columns:
-        if column not in free_inputs:
-            raise ValueError(f"event sets {column}, which is not a free input of the "
-                             f"container (free inputs: {sorted(free_inputs)})")
-    current = {c: float(free_inputs[c].start) for c in columns}
+    current = {name: float(v.start) for name, v in free_inputs.items()}
     rows = [(0.0, *current.values())]
     for event in events:
         time = float(event["time"])
         rows.append((time, *current.values()))
-        current.update({k: float(v) for k, v in event["set"].items()})
+        for name, value in event["set"].items():
+            if name not in free_inputs:
+                raise ValueError(f"event at t={time} sets {name}, which is not a free input "
+                                 f"of the container (free inputs: {sorted(free_inputs)})")
+            current[name] = float(value)
         rows.append((time, *current.values()))
-    return np.array(rows, dtype=[("time", "f8")] + [(c, "f8") for c in columns])
+    return np.array(rows, dtype=[("time", "f8")] + [(c, "f8") for c in current])

@@ -300,15 +300,18 @@ def run_libcosim(ssp_file: Path, stop_time: float, step: float,
         component, variable = _split(name)
         if component not in slaves:
             raise ValueError(f"record: unknown component {component!r} in {name!r}")
-        by_name = {v.name.decode(): v.reference
-                   for v in execution.slave_variables(slaves[component])}
+        by_name = {v.name.decode(): v for v in execution.slave_variables(slaves[component])}
         if variable not in by_name:
             raise ValueError(f"record: {component} has no variable {variable!r}")
-        references[name] = (slaves[component], by_name[variable])
+        kind = CosimVariableType(by_name[variable].type)
+        if kind not in (CosimVariableType.REAL, CosimVariableType.INTEGER):
+            raise ValueError(f"record: {name} is a {kind.name} variable; only Real and "
+                             "Integer ones can be recorded")
+        references[name] = (slaves[component], by_name[variable].reference, kind)
     observer = CosimObserver.create_time_series(buffer_size=steps + 1)
     execution.add_observer(observer)
-    for slave, reference in references.values():
-        observer.start_time_series(slave, reference, CosimVariableType.REAL)
+    for slave, reference, kind in references.values():
+        observer.start_time_series(slave, reference, kind)
     manager = CosimManipulator.create_scenario_manager()
     execution.add_manipulator(manager)
     with tempfile.TemporaryDirectory(prefix="passive_arm_libcosim_") as scratch:
@@ -322,13 +325,15 @@ def run_libcosim(ssp_file: Path, stop_time: float, step: float,
             raise RuntimeError(f"libcosim failed before t = {stop_time} s: "
                                f"{execution.status()}")
     samples = {}
-    for name, (slave, reference) in references.items():
+    for name, (slave, reference, kind) in references.items():
+        samples_of = (observer.time_series_real_samples if kind == CosimVariableType.REAL
+                      else observer.time_series_integer_samples)
         # libcosimpy trims as many samples off the end as there are step numbers equal to
         # 0, so step 0 comes from its own call and steps 1..n from another.
-        _, _, initial = observer.time_series_real_samples(slave, reference, 0, 2)
-        times, numbers, values = observer.time_series_real_samples(slave, reference, 1, steps)
+        _, _, initial = samples_of(slave, reference, 0, 2)
+        times, numbers, values = samples_of(slave, reference, 1, steps)
         if len(values) != steps or list(numbers) != list(range(1, steps + 1)):
             raise RuntimeError(f"libcosim recorded {len(values)} of {steps} samples of {name}")
-        samples[name] = np.array(initial[:1] + list(values))
+        samples[name] = np.array(initial[:1] + list(values), dtype=float)
     time = np.array([0] + list(times)) * 1e-9
     return {"time": time, **samples}
