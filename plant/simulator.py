@@ -249,6 +249,9 @@ class PassiveArmSimulator:
             self._internal_step(t + k * h, h)
         self._internal_step(t + (n_steps - 1) * h, dt - (n_steps - 1) * h)
         self._update_outputs(t + dt)
+        if not math.isfinite(self._energy):
+            raise ValueError(f"the motion diverged by t = {t + dt!r} s: q = {self.q!r}, "
+                             f"qd = {self.qd!r} (non-finite energy)")
 
     def initialize(self, t: float, tau1: float, brake2: float = 0.0, brake3: float = 0.0,
                    payload_mass: float = 0.0) -> None:

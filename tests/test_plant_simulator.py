@@ -322,6 +322,13 @@ def test_bad_parameter_names_the_variable(kwargs, name):
         PassiveArmSimulator(HORIZONTAL, **kwargs)
 
 
+def test_diverging_motion_raises_instead_of_returning_nan():
+    sim = PassiveArmSimulator(HORIZONTAL)
+    with pytest.raises(ValueError, match="diverged"):
+        for k in range(100):
+            sim.step(k * DT, DT, 1e300)
+
+
 def test_bad_initial_state_names_the_variable():
     sim = PassiveArmSimulator(HORIZONTAL)
     with pytest.raises(ValueError, match=r"\bq2_0 = nan"):
