@@ -878,12 +878,10 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
 
 # --------------------------------------------------------------------------- command line
 
-DEFAULT_OUT_ROOT = Path("passive-arm-out/sweeps")
-DEFAULT_FMU_DIR = Path("passive-arm-out/fmus")
-
-
 def add_parser(subparsers) -> None:
     """Register ``passive-arm sweep`` on an argparse subparsers object."""
+    from orchestration.cli import DEFAULT_FMU_DIR, DEFAULT_OUT
+
     parser = subparsers.add_parser(
         "sweep", help="run a parameter sweep / Monte Carlo study on Dask",
         description="Run every co-simulation of a sweep file as a Dask task; write "
@@ -896,7 +894,7 @@ def add_parser(subparsers) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="submit to an existing Dask scheduler instead")
     parser.add_argument("--out", type=Path, default=None,
-                        help=f"output folder (default {DEFAULT_OUT_ROOT}/<sweep name>)")
+                        help=f"output folder (default {DEFAULT_OUT}/sweeps/<sweep name>)")
     parser.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
                         help=f"FMU build folder, built once if stale (default "
                              f"{DEFAULT_FMU_DIR})")
@@ -908,8 +906,10 @@ def add_parser(subparsers) -> None:
 
 def command(args) -> int:
     """``passive-arm sweep``: run it, print the summary table; 1 if every run failed."""
+    from orchestration.cli import DEFAULT_OUT, EXIT_FAILED_RUN
+
     sweep = load_sweep(args.sweep_file)
-    out_dir = args.out if args.out is not None else DEFAULT_OUT_ROOT / sweep.name
+    out_dir = args.out if args.out is not None else DEFAULT_OUT / "sweeps" / sweep.name
     summary = run_sweep(sweep, out_dir, workers=args.workers, scheduler=args.scheduler,
                         resume=args.resume, progress=not args.quiet, fmu_dir=args.fmu_dir)
     print(summary.table)
@@ -920,19 +920,5 @@ def command(args) -> int:
         first = next(row["error"] for row in read_rows(out_dir / CSV_NAME))
         print(f"error: all {summary.runs} runs failed; first error: {first}",
               file=sys.stderr)
-        return 1
+        return EXIT_FAILED_RUN
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run ``sweep`` alone (``python -m orchestration.sweep``)."""
-    import argparse
-
-    parser = argparse.ArgumentParser(prog="passive-arm")
-    add_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -131,7 +131,7 @@ def test_killed_cli_sweep_resumes(tmp_path, scheduler, fmu_dir):
         '[repetitions]\ncount = 6\nparameter = "plant.disturbance_seed"\n')
     out = tmp_path / "out"
     process = subprocess.Popen(
-        [sys.executable, "-m", "orchestration.sweep", "sweep", str(sweep_file), "--workers",
+        [sys.executable, "-m", "orchestration.cli", "sweep", str(sweep_file), "--workers",
          "1", "--out", str(out), "--fmu-dir", str(fmu_dir), "--quiet"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     csv_path = out / "sweep.csv"
