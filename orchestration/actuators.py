@@ -7,7 +7,8 @@ without an actuator FMU; ``ideal``; ``torque_loop``; ``dc_motor``, where the con
 decides the motor voltage) and writes ``report.md``: the tracking metrics of
 :mod:`orchestration.metrics`, the applied torque, current and voltage, the energy drawn
 from the supply, the current loop's design (crossover, margins) and, computed from those
-numbers, whether CSMC's chattering survives each actuator and at what voltage.
+numbers, whether CSMC's chattering survives each actuator and at what voltage. The
+DC-motor variants of :data:`VARIANTS` each change one thing, to show what causes a cost.
 
 Energy: ``power`` is each actuator's electrical power (the IdealActuator's is the
 mechanical power τ ω; without an actuator FMU, τ1_cmd·qd1 is used). E_drawn = ∫ max(P, 0)
@@ -39,6 +40,16 @@ DEFAULT_OUT = Path("passive-arm-out/actuators")
 DEFAULT_FMU_DIR = Path("passive-arm-out/fmus")
 ACTUATORS = ("direct", "ideal", "torque_loop", "dc_motor")
 CONTROLLERS = (("CSMC", "paper_csmc"), ("AFSC", "paper_afsc"))
+# Variants that isolate a cause: (controller, scenario, key, overrides, what changes).
+VARIANTS = (
+    ("CSMC", "paper_csmc", "loop20hz", ("controller.current_loop_bandwidth=125.66370614359172",),
+     "current loop crossover 20 Hz instead of 100 Hz"),
+    ("CSMC", "paper_csmc", "damped_gear", ("actuator.gear_damping=50.0",),
+     "gear damping 50 instead of 5 N·m·s/rad"),
+    ("AFSC", "paper_afsc", "no_gear_friction", ("actuator.friction_coulomb=0.0",),
+     "no Coulomb friction in motor and gear (0.8 N·m at the joint by default)"),
+)
+"""DC-motor variants run after the comparison, each changing one thing."""
 ZOOM_S = 0.25
 """Length of the zoomed figures (s), short enough to see single controller samples."""
 FIGSIZE_IN = (8.0, 7.5)
@@ -53,12 +64,25 @@ class ActuatorRun:
 
     controller: str
     actuator: str
+    variant: str
     folder: str
     status: str
     error: str
     metrics: dict
     numbers: dict
     result: object
+
+
+def peak_frequency(time, x, above_hz=HF_CUTOFF_HZ) -> float:
+    """Frequency (Hz) of the largest spectral line of detrended ``x`` above ``above_hz``."""
+    time, x = np.asarray(time, float), np.asarray(x, float)
+    if x.size < 4:
+        return math.nan
+    detrended = x - np.polyval(np.polyfit(time, x, 1), time)
+    magnitude = np.abs(np.fft.rfft(detrended))
+    freq = np.fft.rfftfreq(x.size, d=float(np.mean(np.diff(time))))
+    magnitude[freq <= above_hz] = 0.0
+    return float(freq[np.argmax(magnitude)]) if magnitude.any() else math.nan
 
 
 def high_frequency_rms(time, x, cutoff_hz=HF_CUTOFF_HZ) -> float:
@@ -83,8 +107,9 @@ def energies(time, power) -> tuple[float, float]:
 def actuator_numbers(result) -> dict:
     """Applied torque, current, voltage and energy numbers of one run.
 
-    Keys: ``tau_max``, ``tau_rms``, ``tau_tv``, ``tau_hf_share`` (of the torque applied to
-    joint 1, N·m), ``current_max``, ``current_rms`` (A), ``voltage_max``, ``voltage_rms``,
+    Keys: ``tau_max``, ``tau_rms``, ``tau_tv``, ``tau_hf_share``, ``tau_peak_hz`` (of the
+    torque applied to joint 1, N·m; the last its strongest line above the HF cut-off, Hz),
+    ``current_max``, ``current_rms`` (A), ``voltage_max``, ``voltage_rms``,
     ``voltage_hf_rms``, ``voltage_hf_share`` (V), ``power_max`` (W), ``energy_drawn``,
     ``energy_net`` (J). Electrical numbers are NaN without a motor.
     """
@@ -99,6 +124,7 @@ def actuator_numbers(result) -> dict:
     numbers = {"tau_max": float(np.max(np.abs(tau))), "tau_rms": float(np.sqrt(np.mean(tau ** 2))),
                "tau_tv": total_variation(tau),
                "tau_hf_share": high_frequency_share(time, tau),
+               "tau_peak_hz": peak_frequency(time, tau),
                "power_max": float(np.max(power)), "energy_drawn": drawn, "energy_net": net}
     for name in ("current", "voltage"):
         x = np.asarray(s.get(f"actuator.{name}", np.zeros_like(time)), float)
@@ -164,20 +190,23 @@ def write_comparison_figure(runs: list[ActuatorRun], path: Path, window=None) ->
 
 
 def run_one(controller: str, scenario_name: str, actuator: str, out_dir: Path,
-            fmu_dir: Path, overrides=(), stop_time=None, progress=False) -> ActuatorRun:
-    """Run one controller with one actuator; write its folder."""
+            fmu_dir: Path, overrides=(), stop_time=None, progress=False,
+            variant: tuple = ("", (), "")) -> ActuatorRun:
+    """Run one controller with one actuator (and a variant's overrides); write its folder."""
     from orchestration import master, results
     from orchestration.paper import load
 
-    scenario = load(scenario_name, [*overrides, f"actuator={actuator}"], stop_time)
+    key, variant_overrides, what = variant
+    scenario = load(scenario_name, [*overrides, f"actuator={actuator}", *variant_overrides],
+                    stop_time)
     result = master.run(scenario, fmu_dir, progress=progress)
-    folder = f"{scenario.name}-{actuator}"
+    folder = f"{scenario.name}-{actuator}" + (f"-{key}" if key else "")
     results.write_run(result, out_dir / folder)
     metrics = compute_metrics(result, scenario.to_dict())
     write_metrics(metrics, out_dir / folder)
     numbers = actuator_numbers(result) if len(result.time) > 1 else {}
-    return ActuatorRun(controller, actuator, folder, result.status, result.error or "",
-                       metrics, numbers, result)
+    return ActuatorRun(controller, actuator, what, folder, result.status,
+                       result.error or "", metrics, numbers, result)
 
 
 def _table(header, rows) -> list[str]:
@@ -191,10 +220,12 @@ def metrics_rows(runs: list[ActuatorRun]) -> list[list[str]]:
     for run in runs:
         whole, n = run.metrics["windows"]["whole"], run.numbers
         after = after_last_event(run.metrics)
-        rows.append([run.controller, run.actuator, run.status, fmt(whole["rms_error"]),
+        actuator = run.actuator + (f" ({run.variant})" if run.variant else "")
+        rows.append([run.controller, actuator, run.status, fmt(whole["rms_error"]),
                      fmt(after["max_abs_error"]), fmt(whole["settling_time"], 3),
                      fmt(n["tau_max"], 3), fmt(n["tau_rms"], 3), fmt(n["tau_tv"], 4),
-                     fmt(n["tau_hf_share"], 3), fmt(n["current_max"], 3),
+                     fmt(n["tau_hf_share"], 3), fmt(n["tau_peak_hz"], 4),
+                     fmt(n["current_max"], 3),
                      fmt(n["voltage_max"], 3), fmt(n["voltage_hf_rms"], 3),
                      fmt(n["energy_drawn"], 4), fmt(n["energy_net"], 4)])
     return rows
@@ -202,7 +233,8 @@ def metrics_rows(runs: list[ActuatorRun]) -> list[list[str]]:
 
 METRICS_HEADER = ["controller", "actuator", "status", "rms e (rad)",
                   "max abs e after payload (rad)", "settling (s)", "max abs tau (N·m)",
-                  "rms tau (N·m)", "TV tau (N·m)", "tau HF share", "max abs i (A)",
+                  "rms tau (N·m)", "TV tau (N·m)", "tau HF share", "tau peak >10 Hz (Hz)",
+                  "max abs i (A)",
                   "max abs V (V)", "V RMS >10 Hz (V)", "E drawn (J)", "E net (J)"]
 
 
@@ -219,7 +251,8 @@ def _chatter_sentence(numbers: dict, ideal: dict) -> str:
 
 def findings(runs: list[ActuatorRun], supply_voltage: float) -> list[str]:
     """Sentences computed from the numbers: what each actuator costs each controller."""
-    by = {(r.controller, r.actuator): r for r in runs if r.status == "ok" and r.numbers}
+    by = {(r.controller, r.actuator): r for r in runs
+          if r.status == "ok" and r.numbers and not r.variant}
     lines = []
     for controller, _ in CONTROLLERS:
         ideal = by.get((controller, "ideal"))
@@ -237,11 +270,25 @@ def findings(runs: list[ActuatorRun], supply_voltage: float) -> list[str]:
                     f"{fmt(n['energy_drawn'], 4)} J electrical vs "
                     f"{fmt(ideal.numbers['energy_drawn'], 4)} J mechanical with the ideal "
                     f"actuator ({fmt(n['energy_drawn'] / ideal.numbers['energy_drawn'], 3)}x). "
-                    f"{_chatter_sentence(n, ideal.numbers)}; the motor voltage has "
+                    f"{_chatter_sentence(n, ideal.numbers)}, strongest line "
+                    f"{fmt(n['tau_peak_hz'], 4)} Hz; the motor voltage has "
                     f"{fmt(n['voltage_hf_rms'], 3)} V RMS above {HF_CUTOFF_HZ:g} Hz, peak "
                     f"|V| {fmt(n['voltage_max'], 3)} V (supply {supply_voltage:g} V), peak "
                     f"current {fmt(n['current_max'], 3)} A")
             lines.append(line + ".")
+    for run in runs:
+        base = by.get((run.controller, run.actuator))
+        if not run.variant or base is None or run.status != "ok" or not run.numbers:
+            continue
+        n, b = run.numbers, base.numbers
+        e, e_base = (r.metrics["windows"]["whole"]["rms_error"] for r in (run, base))
+        lines.append(
+            f"- {run.controller} + {run.actuator} with {run.variant}: RMS error {fmt(e)} rad "
+            f"(default {fmt(e_base)}), peak |tau| {fmt(n['tau_max'], 3)} N·m (default "
+            f"{fmt(b['tau_max'], 3)}), RMS tau {fmt(n['tau_rms'], 3)} N·m (default "
+            f"{fmt(b['tau_rms'], 3)}), energy drawn {fmt(n['energy_drawn'], 4)} J (default "
+            f"{fmt(b['energy_drawn'], 4)}), voltage RMS above {HF_CUTOFF_HZ:g} Hz "
+            f"{fmt(n['voltage_hf_rms'], 3)} V (default {fmt(b['voltage_hf_rms'], 3)}).")
     return lines
 
 
@@ -286,7 +333,7 @@ def write_report(out_dir: Path, runs: list[ActuatorRun], loop, figures: list[str
 
 def run_actuators(out_dir=DEFAULT_OUT, fmu_dir=DEFAULT_FMU_DIR, overrides=(),
                   stop_time=None, progress=False, log=None,
-                  actuators=ACTUATORS) -> Path:
+                  actuators=ACTUATORS, variants=VARIANTS) -> Path:
     """Every controller with every actuator, and the report; returns ``report.md``."""
     from fmus.build import build_all
     from orchestration.paper import load
@@ -303,9 +350,16 @@ def run_actuators(out_dir=DEFAULT_OUT, fmu_dir=DEFAULT_FMU_DIR, overrides=(),
             runs.append(run)
             if log:
                 log(f"{controller} + {actuator}: {run.status}")
+    for controller, scenario_name, key, variant_overrides, what in variants:
+        run = run_one(controller, scenario_name, "dc_motor", out_dir, fmu_dir, overrides,
+                      stop_time, progress, variant=(key, variant_overrides, what))
+        runs.append(run)
+        if log:
+            log(f"{controller} + dc_motor ({what}): {run.status}")
     figures = []
     for controller, _ in CONTROLLERS:
-        mine = [r for r in runs if r.controller == controller and len(r.result.time) > 1]
+        mine = [r for r in runs if r.controller == controller and not r.variant
+                and len(r.result.time) > 1]
         if not mine:
             continue
         key = controller.lower()
@@ -341,6 +395,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
                         help="shorten every run to SECONDS, events scaled (a quick look)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
+    parser.add_argument("--no-variants", dest="variants", action="store_false",
+                        help="skip the DC-motor variants that isolate causes")
     parser.set_defaults(func=main)
     return parser
 
@@ -349,5 +405,6 @@ def main(args: argparse.Namespace) -> int:
     """Entry point of ``passive-arm actuators``; 0 when the report was written."""
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
     run_actuators(args.out, args.fmus, args.overrides, stop_time=args.stop_time,
-                  progress=not args.quiet, log=log)
+                  progress=not args.quiet, log=log,
+                  variants=VARIANTS if args.variants else ())
     return 0

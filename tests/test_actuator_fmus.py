@@ -1,6 +1,8 @@
 """Actuator FMUs: build, validate, state, FMI errors, swap into the paper scenario by the
 scenario key alone, step convergence of the DC-motor co-simulation, the report command."""
 
+import argparse
+
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description
@@ -8,7 +10,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from fmus.build import build_all
-from orchestration.actuators import run_actuators
+from orchestration.actuators import VARIANTS, add_parser
 from orchestration.fmi import FmuLogger
 from orchestration.master import run
 from orchestration.paper import load
@@ -141,12 +143,19 @@ def test_dc_motor_co_simulation_converges_as_the_step_shrinks(fmu_dir):
 
 
 def test_actuators_command_writes_the_comparison_report(fmu_dir, tmp_path):
-    report = run_actuators(tmp_path, fmu_dir, stop_time=0.3)
-    text = report.read_text()
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers())
+    args = parser.parse_args(["actuators", "--out", str(tmp_path), "--fmus", str(fmu_dir),
+                              "--stop-time", "0.3", "--quiet"])
+    assert args.func(args) == 0
+    text = (tmp_path / "report.md").read_text()
     for controller in ("CSMC", "AFSC"):
         for actuator in ("direct", "ideal", "torque_loop", "dc_motor"):
             assert f"| {controller} | {actuator} | ok |" in text
             assert (tmp_path / f"paper-{controller.lower()}-{actuator}" / "results.csv").is_file()
     assert "phase margin (deg)" in text and "## Findings (computed)" in text
+    for _controller, _scenario, key, _overrides, what in VARIANTS:
+        assert what in text
+        assert any(p.name.endswith(f"-dc_motor-{key}") for p in tmp_path.iterdir())
     for figure in ("csmc_actuators.png", "afsc_actuators_zoom.png"):
         assert (tmp_path / figure).is_file()
