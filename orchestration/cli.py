@@ -25,7 +25,7 @@ DEFAULT_FMU_DIR = DEFAULT_OUT / "fmus"
 # Subcommand modules, each with add_parser(subparsers); one not written yet (or without
 # add_parser yet) is skipped, so they can land in any order.
 COMMAND_MODULES = ("orchestration.paper", "orchestration.actuators", "orchestration.sweep",
-                   "orchestration.ssp", "orchestration.container", "orchestration.bench")
+                   "orchestration.interop", "orchestration.bench")
 
 EXIT_FAILED_RUN = 1
 EXIT_USER_ERROR = 2
@@ -93,7 +93,11 @@ def result_writers(animate: bool = False) -> list:
         def write_metrics(result, out_dir):
             if len(result.time) == 0:
                 return
-            values = metrics.compute_metrics(result, result.scenario)
+            try:
+                values = metrics.compute_metrics(result, result.scenario)
+            except ValueError as exc:  # e.g. a system without the controller's signals
+                print(f"passive-arm run: no metrics.json: {_one_line(exc)}", file=sys.stderr)
+                return
             write_whole(Path(out_dir) / "metrics.json",
                         json.dumps(values, indent=1, default=str))
         writers.append(write_metrics)
