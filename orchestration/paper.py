@@ -312,8 +312,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                       "report.md", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help=f"output folder (default {DEFAULT_OUT})")
-    parser.add_argument("--fmus", type=Path, default=DEFAULT_FMU_DIR,
-                        help=f"FMU build folder (default {DEFAULT_FMU_DIR})")
+    parser.add_argument("--fmu-dir", "--fmus", dest="fmu_dir", type=Path,
+                        default=DEFAULT_FMU_DIR,
+                        help=f"FMU build folder, built when stale (default {DEFAULT_FMU_DIR})")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help="override applied to every scenario")
     parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
@@ -329,9 +330,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def main(args: argparse.Namespace) -> int:
-    """Entry point of ``passive-arm paper``; 0 when the report was written."""
+    """Entry point of ``passive-arm paper``; 0 when the report was written.
+
+    A run that fails (the vertical plane may) is part of the report, not an error.
+    """
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
-    run_paper(args.out, args.fmus, args.overrides, progress=not args.quiet,
+    run_paper(args.out, args.fmu_dir, args.overrides,
+              progress=not args.quiet and sys.stderr.isatty(),
               animate=args.animate, extras=args.extras, tune=args.tune,
               stop_time=args.stop_time, log=log)
     return 0

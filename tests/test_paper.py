@@ -1,12 +1,11 @@
 """`passive-arm paper` end to end through the real FMUs, shortened to 3 s (events scaled)."""
 
-import argparse
 import json
 
 import pytest
 from PIL import Image
 
-from orchestration import paper, report
+from orchestration import cli, paper, report
 from orchestration.report import NOT_REPRODUCED, REPRODUCED
 
 STOP_TIME_S = 3.0
@@ -22,11 +21,8 @@ def fmu_dir(tmp_path_factory):
 @pytest.fixture(scope="module")
 def paper_out(fmu_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("paper")
-    parser = argparse.ArgumentParser()
-    paper.add_parser(parser.add_subparsers())
-    args = parser.parse_args(["paper", "--out", str(out), "--fmus", str(fmu_dir),
-                              "--stop-time", str(STOP_TIME_S), "--quiet"])
-    assert args.func(args) == 0
+    assert cli.main(["paper", "--out", str(out), "--fmu-dir", str(fmu_dir),
+                     "--stop-time", str(STOP_TIME_S), "--quiet"]) == 0
     return out
 
 
