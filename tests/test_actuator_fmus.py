@@ -159,3 +159,14 @@ def test_actuators_command_writes_the_comparison_report(fmu_dir, tmp_path):
         assert any(p.name.endswith(f"-dc_motor-{key}") for p in tmp_path.iterdir())
     for figure in ("csmc_actuators.png", "afsc_actuators_zoom.png"):
         assert (tmp_path / figure).is_file()
+
+
+def test_controller_fmu_rejects_an_unknown_output_mode(fmu_dir):
+    logger = FmuLogger()
+    slave, vr = _instance(fmu_dir, "SlidingController", logger)
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.setInteger([vr["output_mode"]], [2])
+    with pytest.raises(Exception, match="status"):
+        slave.exitInitializationMode()
+    assert "output_mode" in logger.text()

@@ -5,7 +5,8 @@ import math
 
 import pytest
 
-from controller.current_loop import CurrentLoop, design_current_loop
+from controller.current_loop import CurrentLoop, VoltageOutputStage, design_current_loop
+from controller.digital import SlidingController
 from plant.actuators import RE40_HD160, DCMotor
 
 M = RE40_HD160
@@ -93,3 +94,40 @@ def test_current_reference_is_limited_and_bad_input_is_named():
     loop.step(1e-3, 5.0, 0.0, 0.0)
     loop.set_state(state)
     assert loop.get_state() == state
+
+
+def _stage(bandwidth=2 * math.pi * 100.0):
+    return VoltageOutputStage(M.resistance, M.inductance, M.torque_constant,
+                              M.back_emf_constant, M.gear_ratio, M.gear_efficiency,
+                              M.voltage_max, M.current_max, bandwidth)
+
+
+def test_controller_voltage_output_turns_the_torque_demand_into_a_voltage():
+    controller = SlidingController.from_parameters(law="afsc", mode=3, lambda_s=1.0,
+                                                   output_stage=_stage())
+    measured = (0.0, 0.0, 1.0, 0.3, 0.0, 0.0)
+    preview = controller.preview(0.0, *measured)
+    assert preview.voltage_cmd == pytest.approx(M.back_emf_per_joint_speed * 0.3)
+    dt, current = 1e-3, 0.05
+    out = controller.step(0.0, dt, *measured, current=current)
+    design = design_current_loop(M.resistance, M.inductance, dt, 2 * math.pi * 100.0)
+    i_ref = out.tau_demand / M.torque_per_ampere
+    assert out.tau1_cmd == out.tau_demand
+    assert out.voltage_cmd == pytest.approx(design.kp * (i_ref - current)
+                                            + M.back_emf_per_joint_speed * 0.3)
+    state = controller.get_state()
+    second = controller.step(dt, dt, *measured, current=current)
+    controller.set_state(state)
+    assert controller.step(dt, dt, *measured, current=current) == second
+    # Torque output (no stage): no voltage.
+    torque_only = SlidingController.from_parameters(law="afsc", mode=3, lambda_s=1.0)
+    assert torque_only.step(0.0, dt, *measured).voltage_cmd == 0.0
+
+
+def test_output_stage_names_bad_motor_parameters():
+    with pytest.raises(ValueError, match="motor_inductance"):
+        VoltageOutputStage(1.0, 0.0, 0.06, 0.06, 100.0, 0.8, 48.0, 10.0, 100.0)
+    with pytest.raises(ValueError, match="motor_gear_efficiency"):
+        VoltageOutputStage(1.0, 1e-3, 0.06, 0.06, 100.0, 1.5, 48.0, 10.0, 100.0)
+    with pytest.raises(ValueError, match="current_loop_bandwidth"):
+        _stage(bandwidth=-1.0)
