@@ -1,9 +1,11 @@
 """The ``passive-arm`` command line.
 
 ``build``, ``run`` and ``list`` live here; every other subcommand lives in its own module,
-named in :data:`COMMAND_MODULES`, which exposes ``add_parser(subparsers)``: it adds its
-parser and sets ``func`` (called with the parsed arguments, returns the exit code) with
-``parser.set_defaults(func=...)``. Adding a subcommand is one line in that tuple.
+named in :data:`COMMAND_MODULES`, which exposes ``add_parser(subparsers)``: it adds the
+parser of that name and sets ``func`` (called with the parsed arguments, returns the exit
+code) with ``parser.set_defaults(func=...)``. Adding a subcommand is one line in that
+tuple. A module is imported only when its subcommand is the one run (some import heavy
+packages); for ``--help`` the others are listed with the help text of the tuple.
 
 Everything is written under the output folder given (default ``passive-arm-out/`` in the
 current folder). User errors (a bad scenario, a missing file, a failed run) end with a
@@ -22,10 +24,18 @@ from pathlib import Path
 
 DEFAULT_OUT = Path("passive-arm-out")
 DEFAULT_FMU_DIR = DEFAULT_OUT / "fmus"
-# Subcommand modules, each with add_parser(subparsers); one not written yet (or without
-# add_parser yet) is skipped, so they can land in any order.
-COMMAND_MODULES = ("orchestration.paper", "orchestration.actuators", "orchestration.sweep",
-                   "orchestration.interop", "orchestration.bench")
+# (subcommand, module whose add_parser(subparsers) adds it, help). A module may add several
+# subcommands; one not written yet is left out, so the subcommands can land in any order.
+COMMAND_MODULES = (
+    ("paper", "orchestration.paper", "run the paper's experiment with every controller and "
+                                     "write report.md"),
+    ("actuators", "orchestration.actuators", "run CSMC and AFSC with every actuator model "
+                                             "and write a comparison report.md"),
+    ("sweep", "orchestration.sweep", "run a parameter sweep / Monte Carlo study on Dask"),
+    ("export-ssp", "orchestration.interop", "export a scenario as an SSP 1.0 archive"),
+    ("export-fmu", "orchestration.interop", "export a scenario's closed loop as one FMU"),
+    ("bench", "orchestration.bench", "measure the co-simulation's speed and memory"),
+)
 
 EXIT_FAILED_RUN = 1
 EXIT_USER_ERROR = 2
@@ -188,8 +198,9 @@ def _list(args) -> int:
 
 # -- entry point ---------------------------------------------------------------------------
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every available subcommand."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser; the module of ``command`` (if it is one of
+    :data:`COMMAND_MODULES`) is imported to add its real parser."""
     parser = argparse.ArgumentParser(
         prog="passive-arm",
         description="FMI co-simulation of a three-link passive manipulator with brakes")
@@ -197,17 +208,29 @@ def build_parser() -> argparse.ArgumentParser:
     _add_build(subparsers)
     _add_run(subparsers)
     _add_list(subparsers)
-    for module_name in COMMAND_MODULES:
-        module = _optional(module_name)
-        if module is not None and hasattr(module, "add_parser"):
-            module.add_parser(subparsers)
+    available = [entry for entry in COMMAND_MODULES
+                 if importlib.util.find_spec(entry[1]) is not None]
+    for name, module_name, _help in available:
+        if name == command:
+            module = importlib.import_module(module_name)
+            if hasattr(module, "add_parser"):
+                module.add_parser(subparsers)
+    for name, _module, help_text in available:
+        if name not in subparsers.choices:
+            subparsers.add_parser(name, help=help_text).set_defaults(
+                func=lambda _args, n=name: _unavailable(n))
     return parser
+
+
+def _unavailable(name: str) -> int:
+    raise ValueError(f"subcommand {name!r} is not available yet")
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    args = build_parser(command).parse_args(argv)
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
