@@ -6,13 +6,16 @@ joint-1 speed ``omega`` (rad/s) and angle ``q`` (rad), and exposes the torque ``
 (N·m) it applies to joint 1, the motor ``current`` (A), terminal ``voltage`` (V) and
 electrical ``power`` (W).
 
-=========================  ==============================  =====================
-model                      command -> torque               module
-=========================  ==============================  =====================
-:class:`IdealActuator`     saturation only (the paper)     :mod:`.ideal`
-:class:`TorqueLoopActuator` 2nd-order current-loop drive   :mod:`.torque_loop`
-:class:`DCMotor`           voltage, R-L armature, gearbox  :mod:`.dc_motor`
-=========================  ==============================  =====================
+============================  ===============================  =====================
+model                         command -> torque                module
+============================  ===============================  =====================
+:class:`IdealActuator`        saturation only (the paper)      :mod:`.ideal`
+:class:`TorqueLoopActuator`   2nd-order current-loop drive     :mod:`.torque_loop`
+:class:`DCMotor`              voltage, R-L armature, gearbox   :mod:`.dc_motor`
+============================  ===============================  =====================
+
+:mod:`.motor` holds the motor and gear constants (default: a 48 V RE 40-class DC servo
+behind a ratio-160 harmonic-drive-like gear).
 """
 
 from plant.actuators.base import Actuator
