@@ -133,8 +133,9 @@ def execute_run(request: RunRequest, fmu_source) -> dict:
             computed = flatten_metrics(compute_metrics(result, request.scenario))
             missing = [m for m in request.metrics if m not in computed]
             if missing:
-                raise KeyError(f"metric(s) {missing} not computed; available: "
-                               f"{sorted(computed)}")
+                numeric = sorted(k for k, v in computed.items()
+                                 if isinstance(v, (int, float)) or v is None)
+                raise ValueError(f"metric(s) {missing} not computed; available: {numeric}")
             outcome["metrics"] = {m: computed[m] for m in request.metrics}
     except Exception as exc:  # noqa: BLE001 - any failure of a run is that run's result
         outcome["status"] = "failed"

@@ -170,6 +170,12 @@ def test_failing_runs_are_rows_and_the_rest_finish(tmp_path, scheduler, fmu_dir)
     assert rows["0.07", "-2.0"]["status"] == "failed"
     assert "lambda" in rows["0.07", "-2.0"]["error"]
     assert rows["nan", "1.0"][METRICS[0]] == ""
+    unknown = tiny(scenario="paper_afsc", metrics=["windows.whole.no_such_metric"])
+    summary = run_sweep(unknown, tmp_path / "unknown", scheduler=scheduler, fmu_dir=fmu_dir)
+    (row,) = read_rows(tmp_path / "unknown" / "sweep.csv")
+    assert summary.failed == 1 and row["status"] == "failed"
+    assert "windows.whole.no_such_metric" in row["error"]
+    assert "windows.whole.rms_error" in row["error"]  # the list of available ones
 
 
 def kill_marked_runs(request, fmu_source):
