@@ -3,10 +3,13 @@
 The default, :data:`RE40_HD160`, is a 48 V, 150 W graphite-brushed DC servo of the
 maxon RE 40 class (catalogue-style constants, rounded) behind a harmonic-drive-like gear of
 ratio 160 (size-20 class: efficiency ~0.75, torsional stiffness ~2.5e4 N·m/rad, no
-backlash). Sizing for the arm's joint 1: the joint gets η N k_t = 7.2 N·m per ampere, so
-the drive's peak current of 12 A gives ~87 N·m (the controllers' torque limit is 100 N·m,
-their demand in the paper scenario a few tens of N·m) and the rated 3.2 A ~23 N·m
-continuously; the no-load joint speed at 48 V is V/(k_e N) = 5.0 rad/s.
+backlash). Sizing for the arm's joint 1: the joint gets η N k_t = 7.24 N·m per ampere, so
+the drive's peak current of 12 A gives 86.8 N·m, above the paper scenario's controller
+torque limit of 50 N·m, and the rated 3.2 A 23 N·m continuously; the no-load joint speed at
+48 V is V/(k_e N) = 5.0 rad/s, far above the joint speeds of the paper scenario. (Measured:
+that scenario's torque peaks at 7.2 N·m during CSMC's reaching phase and is ~1-3 N·m while
+tracking, so this drive has ample margin; its gear friction, 0.8 N·m, is of the order of
+the tracking torque.)
 """
 
 from __future__ import annotations
