@@ -25,6 +25,8 @@ FIGSIZE_IN = (4.6, 4.6)
 DPI = 80
 ARM_DEFAULTS = {"l1": 1.51, "l2": 1.3, "l3": 1.2, "m3": 0.65}
 BRAKE_SIGNALS = {2: "controller.brake2_cmd", 3: "controller.brake3_cmd"}
+SLIP_SPEED = 1e-6
+"""Joint speed (rad/s) above which an engaged brake is drawn as slipping."""
 
 
 def _get(result, name, default=None):
@@ -115,6 +117,8 @@ def write_animation(result, path, label: str = "", fps: int = FPS) -> Path:
                           params["l1"], params["l2"], params["l3"])
     brakes = {j: (np.asarray(sig[name], float)[idx] > 0.5 if name in sig else None)
               for j, name in BRAKE_SIGNALS.items()}
+    moving = {j: (np.abs(np.asarray(sig[f"plant.qd{j}"], float)[idx]) > SLIP_SPEED
+                  if f"plant.qd{j}" in sig else np.zeros(idx.size, bool)) for j in (2, 3)}
     mass = tip_mass(scenario, time[idx])
     joint = controlled_joint(scenario)
 
@@ -140,8 +144,8 @@ def write_animation(result, path, label: str = "", fps: int = FPS) -> Path:
     ax.set_title(f"{label} (link {joint} controlled)" if label else
                  f"link {joint} controlled", fontsize=9)
     del base
-    moving = [links, *brake_markers.values(), tip, trail, text]
-    for artist in moving:
+    artists = [links, *brake_markers.values(), tip, trail, text]
+    for artist in artists:
         artist.set_animated(True)
     fig.canvas.draw()
     background = fig.canvas.copy_from_bbox(fig.bbox)
@@ -156,14 +160,17 @@ def write_animation(result, path, label: str = "", fps: int = FPS) -> Path:
             for j, marker in brake_markers.items():
                 marker.set_data([p[j - 1, 0]], [p[j - 1, 1]])
                 engaged = brakes[j] is None or bool(brakes[j][k])
-                marker.set_markerfacecolor("tab:red" if engaged else "white")
-                states.append(f"brake{j} {'ON ' if engaged else 'off'}")
+                slipping = engaged and bool(moving[j][k])
+                marker.set_markerfacecolor("tab:orange" if slipping else
+                                           "tab:red" if engaged else "white")
+                states.append(f"brake{j} " + ("SLIP" if slipping else
+                                              "ON  " if engaged else "off "))
             tip.set_offsets([p[3]])
             tip.set_sizes([60.0 * mass[k]])
             start = max(0, k - 3 * fps)
             trail.set_data(points[start:k + 1, 3, 0], points[start:k + 1, 3, 1])
             text.set_text(f"t = {time[idx[k]]:5.2f} s  tip {mass[k]:.2f} kg\n"
                           + "  ".join(states))
-            writer.grab_blitted(fig.canvas, background, moving)
+            writer.grab_blitted(fig.canvas, background, artists)
     partial.replace(path)
     return path

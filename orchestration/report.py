@@ -98,6 +98,11 @@ def fmt(value, digits=4) -> str:
     return f"{value:.{digits}g}"
 
 
+def _seconds(value) -> str:
+    """A time for a verdict: ``never`` for None, else "<value> s"."""
+    return "never" if value is None else f"{fmt(value)} s"
+
+
 def _settle(value) -> float:
     return math.inf if value is None else float(value)
 
@@ -157,8 +162,8 @@ def _faster_settling(afsc, csmc, _params):
     sa, sc = whole(afsc)["settling_time"], whole(csmc)["settling_time"]
     holds = _settle(sa) < _settle(sc) and afsc.get("status") == "ok"
     band = afsc.get("definitions", {}).get("settling_band_rad")
-    return holds, (f"settling_time (|e| <= {fmt(band)} rad to the end) = {fmt(sa)} s vs "
-                   f"CSMC {fmt(sc)} s" + _status_note(afsc, "AFSC"))
+    return holds, (f"settling_time (|e| <= {fmt(band)} rad to the end) = {_seconds(sa)} vs "
+                   f"CSMC {_seconds(sc)}" + _status_note(afsc, "AFSC"))
 
 
 def _robust_payload(afsc, _csmc, _params):
@@ -168,7 +173,7 @@ def _robust_payload(afsc, _csmc, _params):
              and afsc.get("status") == "ok")
     band = afsc.get("definitions", {}).get("settling_band_rad")
     return holds, (f"{after_name(afsc)}: max_abs_error = {fmt(peak)} rad, back inside "
-                   f"{fmt(band)} rad after {fmt(settle)} s" + _status_note(afsc, "AFSC"))
+                   f"{fmt(band)} rad after: {_seconds(settle)}" + _status_note(afsc, "AFSC"))
 
 
 def _k_zero(afsc, _csmc, params):
@@ -176,7 +181,7 @@ def _k_zero(afsc, _csmc, params):
     settle = whole(afsc)["settling_time"]
     holds = k == 0.0 and afsc.get("status") == "ok" and settle is not None
     return holds, (f"k_robust = {fmt(k)}; run {afsc.get('status')}; settling_time = "
-                   f"{fmt(settle)} s")
+                   f"{_seconds(settle)}")
 
 
 CLAIMS = (

@@ -77,8 +77,9 @@ def test_a_failed_afsc_run_reproduces_nothing():
 def test_numbers_in_the_verdicts_are_the_metrics():
     judged = {v["key"]: v for v in report.judge_claims(GOOD_AFSC, CHATTERING_CSMC, {})}
     assert "tv_u = 20 vs CSMC 1.000e+05" in judged["chattering"]["numbers"]
-    assert "never" in judged["faster_settling"]["numbers"] or \
-        "2 s vs CSMC 5 s" in judged["faster_settling"]["numbers"]
+    assert "= 2 s vs CSMC 5 s" in judged["faster_settling"]["numbers"]
+    judged = {v["key"]: v for v in report.judge_claims(BAD_AFSC, CLEAN_CSMC, {})}
+    assert "= never vs CSMC 4 s" in judged["faster_settling"]["numbers"]
 
 
 def _entry(label, role, metrics, law, k=0.0):
