@@ -44,7 +44,7 @@ from fmpy.container_fmu import Configuration
 from fmpy.container_fmu.cli import create_container_fmu
 from fmpy.container_fmu.config import Component, Connection
 from fmpy.model_description import (CoSimulation, DefaultExperiment, ModelDescription,
-                                    ModelVariable)
+                                    ModelVariable, Unknown)
 
 from orchestration.ssp import (component_fmus, component_values, parse_connection,
                                scenario_dict)
@@ -132,6 +132,7 @@ def container_configuration(scenario, fmu_paths: dict[str, Path],
             container_variables.append(outer)
             mappings[outer] = [(components[component_name], variable)]
 
+    outputs = [v for v in container_variables if v.causality == "output"]
     token = str(uuid.uuid4())
     description = ModelDescription(
         fmiVersion="2.0", modelName=name, instantiationToken=token,
@@ -145,7 +146,9 @@ def container_configuration(scenario, fmu_paths: dict[str, Path],
                                   canHandleVariableCommunicationStepSize=True,
                                   fixedInternalStepSize=step),
         unitDefinitions=[units[u] for u in sorted(units)],
-        modelVariables=container_variables)
+        modelVariables=container_variables,
+        outputs=[Unknown(variable=v) for v in outputs],
+        initialUnknowns=[Unknown(variable=v) for v in outputs])
     return Configuration(parallelDoStep=False, modelDescription=description,
                          components=list(components.values()), connections=connections,
                          variableMappings=mappings)

@@ -29,6 +29,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.ssp.ssd import read_ssd
+from fmpy.validation import validate_fmu
 
 from fmus.build import build_all
 from orchestration.container import event_input, export_closed_loop_fmu
@@ -121,6 +122,7 @@ def test_the_comparison_would_see_a_scheme_or_event_difference(master, fmu_dir):
 def test_container_fmu_runs_the_closed_loop_like_the_master(master, fmu_dir, tmp_path):
     scenario = _short_paper()
     fmu = export_closed_loop_fmu(scenario, build_all(fmu_dir), tmp_path / "ClosedLoop.fmu")
+    assert validate_fmu(str(fmu)) == []
     names = _real_signals(master)
     result = simulate_fmu(str(fmu), input=event_input(scenario, fmu), output=names,
                           output_interval=scenario.step, validate=False)
