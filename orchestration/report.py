@@ -9,6 +9,7 @@ written by hand; a claim whose rule fails is reported NOT REPRODUCED with those 
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -328,7 +329,8 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
                  extras: list[RunEntry] = (), extra_findings: dict | None = None,
                  title: str = "Paper reproduction", preamble: list[str] = (),
                  scenario_description: str | None = None) -> Path:
-    """Write ``report.md`` into ``out_dir`` (whole, then renamed).
+    """Write ``report.md`` and ``claims.json`` (the verdicts per AFSC run, for scripts)
+    into ``out_dir``, each whole, then renamed.
 
     Parameters
     ----------
@@ -417,6 +419,11 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
         lines += _figure_block("All controllers on one axis", list(overlay_figures))
     for e in entries:
         lines += _figure_block(e.label, e.figures)
+    if csmc is not None:
+        claims = {a.label: judge_claims(a, csmc) for a in afsc_runs}
+        partial = out_dir / ".claims.json.partial"
+        partial.write_text(json.dumps(claims, indent=1))
+        partial.replace(out_dir / "claims.json")
     path = out_dir / "report.md"
     partial = out_dir / ".report.md.partial"
     partial.write_text("\n".join(lines) + "\n")

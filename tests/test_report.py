@@ -1,5 +1,6 @@
 """The claim rules decide from the metrics: fabricated metrics give the verdicts they must."""
 
+import json
 import math
 
 import pytest
@@ -108,6 +109,9 @@ def test_report_file_carries_computed_verdicts(tmp_path):
     assert len(rows) == 1 and "| 20 |" in rows[0]
     assert "k_robust" in text  # differs between runs: in the parameter table
     assert not list(tmp_path.glob(".*partial"))
+    claims = json.loads((tmp_path / "claims.json").read_text())
+    assert [c["verdict"] for c in claims["AFSC"]] == [REPRODUCED] * 6
+    assert [c["verdict"] for c in claims["AFSC-bad"]] == [NOT_REPRODUCED] * 6
 
 
 def test_fmt():
