@@ -134,7 +134,7 @@ def write_animation(result, path, label: str = "", fps: int = FPS) -> Path:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     links, = ax.plot([], [], "-", color="tab:blue", linewidth=3)
-    base = ax.plot([0.0], [0.0], "s", color="black", markersize=9)[0]
+    ax.plot([0.0], [0.0], "s", color="black", markersize=9)  # joint 1, the actuator
     brake_markers = {j: ax.plot([], [], "o", markersize=10, markeredgewidth=2,
                                 color="tab:red")[0] for j in (2, 3)}
     tip = ax.scatter([0.0], [0.0], s=[1.0], color="tab:green", zorder=3)
@@ -143,7 +143,6 @@ def write_animation(result, path, label: str = "", fps: int = FPS) -> Path:
                    family="monospace")
     ax.set_title(f"{label} (link {joint} controlled)" if label else
                  f"link {joint} controlled", fontsize=9)
-    del base
     artists = [links, *brake_markers.values(), tip, trail, text]
     for artist in artists:
         artist.set_animated(True)

@@ -24,6 +24,7 @@ FIGSIZE_IN = (8.0, 3.6)
 DPI = 110
 TORQUE_ZOOM_S = 0.5
 THETA_NAMES = ("NL", "N", "Z", "P", "PL")
+THETA_SIGNALS = tuple(f"controller.theta_{i}" for i in range(1, 6))
 LOG_FLOOR = 1e-8
 
 
@@ -65,15 +66,10 @@ def _has(signals, *names):
     return all(n in signals for n in names)
 
 
-def _theta_names(signals):
-    return [f"controller.theta_{i}" for i in range(1, 6)]
-
-
 def _is_adaptive(signals):
-    names = _theta_names(signals)
-    if not _has(signals, *names):
+    if not _has(signals, *THETA_SIGNALS):
         return False
-    return any(np.any(np.asarray(signals[n]) != 0.0) for n in names)
+    return any(np.any(np.asarray(signals[n]) != 0.0) for n in THETA_SIGNALS)
 
 
 def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
@@ -145,7 +141,7 @@ def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
                [("controller.e", "e", "-")])
     if _is_adaptive(sig):
         single("theta.png", "Fuzzy output centres θ (update of eq. 4.15.2)", "θ (rad/s²)",
-               [(n, THETA_NAMES[i], "-") for i, n in enumerate(_theta_names(sig))])
+               [(n, THETA_NAMES[i], "-") for i, n in enumerate(THETA_SIGNALS)])
     brakes = [n for n in ("controller.brake2_cmd", "controller.brake3_cmd") if n in sig]
     if brakes and any(np.ptp(np.asarray(sig[n], float)) > 0 for n in brakes):
         single("brakes.png", "Brake commands (1 engaged, 0 released)", "command (-)",

@@ -62,6 +62,7 @@ class RunEntry:
 
     @property
     def controller_parameters(self) -> dict:
+        """The controller component's parameters in the run's scenario."""
         return self.scenario.get("components", {}).get("controller", {}).get(
             "parameters", {})
 
@@ -78,6 +79,7 @@ def after_last_event(metrics: dict) -> dict:
 
 
 def after_name(metrics: dict) -> str:
+    """Name of the window :func:`after_last_event` returns."""
     names = [n for n in metrics["windows"] if n != "whole"]
     return names[-1] if names else "whole"
 
@@ -381,12 +383,14 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
               f"the end). Settling band |e| <= {fmt(defs.get('settling_band_rad'))} rad; "
               f"settling times are from the window's start and need at least "
               f"{fmt(defs.get('settling_min_dwell_s'))} s inside the band before the "
-              f"window's end; `never` = not settled. Torque power cut-off {fmt(defs.get('hf_cutoff_hz'))} Hz "
-              f"({defs.get('hf_share_u', '')}). tv_u: {defs.get('tv_u', '')}.", ""]
+              f"window's end; `never` = not settled. Torque power cut-off "
+              f"{fmt(defs.get('hf_cutoff_hz'))} Hz ({defs.get('hf_share_u', '')}). tv_u: "
+              f"{defs.get('tv_u', '')}.", ""]
     lines += metrics_table(entries) + [""]
     failed = [e for e in entries if e.status != "ok"]
     for e in failed:
-        lines += [f"- {e.label}: run {e.status}: {e.error.strip().splitlines()[0] if e.error else ''}"]
+        cause = e.error.strip().splitlines()[0] if e.error else ""
+        lines += [f"- {e.label}: run {e.status}: {cause}"]
     csmc = next((e for e in entries if e.role == "csmc"), None)
     afsc_runs = [e for e in entries if e.role in ("afsc", "afsc_tuned")]
     lines += ["", "## The paper's claims", ""]
