@@ -259,14 +259,18 @@ def compute_metrics(result, scenario=None, band=SETTLING_BAND_RAD,
     e = tracking_error(signals, joint)
     u = np.asarray(signals[TORQUE_SIGNAL], dtype=float)
     if time.size == 0:
-        raise ValueError("result has no samples (time is empty)")
-    start, end = float(time[0]), float(time[-1])
-    spans = [("whole", start, end)] + windows(start, end, event_times(scenario))
+        # A run that failed before its first sample: every metric undefined.
+        spans = [("whole", math.nan, math.nan)]
+        start = end = math.nan
+    else:
+        start, end = float(time[0]), float(time[-1])
+        spans = [("whole", start, end)] + windows(start, end, event_times(scenario))
     per_window = {}
     for i, (name, a, b) in enumerate(spans):
         last = i == len(spans) - 1 or name == "whole"
         # Half-open windows [a, b), the last one closed, so each sample counts once.
-        mask = (time >= a) & ((time <= b) if last else (time < b))
+        mask = ((time >= a) & ((time <= b) if last else (time < b)) if time.size
+                else np.zeros(0, dtype=bool))
         per_window[name] = {"start": a, "end": b,
                             **window_metrics(time[mask], e[mask], u[mask], band, cutoff_hz,
                                              end=b)}

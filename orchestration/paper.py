@@ -117,8 +117,10 @@ def run_one(spec: PaperRun, out_dir: Path, fmu_dir: Path, overrides=(), progress
     _results().write_run(result, folder)
     metrics = compute_metrics(result, scenario.to_dict())
     write_metrics(metrics, folder)
-    figures = write_figures(result, folder, label=spec.label)
-    if animate:
+    # A run that failed at once has nothing to draw; the report still lists it.
+    drawable = len(result.time) > 1
+    figures = write_figures(result, folder, label=spec.label) if drawable else []
+    if animate and drawable:
         from orchestration.animation import write_animation
         figures.append(write_animation(result, folder / "arm.gif", label=spec.label))
     entry = RunEntry(label=spec.label, role=spec.role, metrics=metrics,

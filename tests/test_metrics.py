@@ -113,3 +113,13 @@ def test_write_metrics_json_with_nan_as_null(tmp_path):
     path = m.write_metrics({"a": math.nan, "b": [1.0, math.inf], "c": {"d": 2}}, tmp_path)
     assert json.loads(path.read_text()) == {"a": None, "b": [1.0, None], "c": {"d": 2}}
     assert not list(tmp_path.glob(".*partial"))
+
+
+def test_a_run_without_samples_has_undefined_metrics():
+    empty = {"time": [], "signals": {"controller.e": [], "controller.tau1_cmd": [],
+                                     "plant.q1": []}, "status": "failed"}
+    out = m.compute_metrics(empty, SCENARIO)
+    whole = out["windows"]["whole"]
+    assert out["status"] == "failed" and list(out["windows"]) == ["whole"]
+    assert math.isnan(whole["rms_error"]) and whole["settling_time"] is None
+    assert out["q1_drift"] is None
