@@ -329,11 +329,19 @@ def run_libcosim(ssp_file: Path, stop_time: float, step: float,
         samples_of = (observer.time_series_real_samples if kind == CosimVariableType.REAL
                       else observer.time_series_integer_samples)
         # libcosimpy trims as many samples off the end as there are step numbers equal to
-        # 0, so step 0 comes from its own call and steps 1..n from another.
-        _, _, initial = samples_of(slave, reference, 0, 2)
-        times, numbers, values = samples_of(slave, reference, 1, steps)
-        if len(values) != steps or list(numbers) != list(range(1, steps + 1)):
-            raise RuntimeError(f"libcosim recorded {len(values)} of {steps} samples of {name}")
-        samples[name] = np.array(initial[:1] + list(values), dtype=float)
-    time = np.array([0] + list(times)) * 1e-9
+        # 0 (the unfilled slots and step 0 itself), so step 0 is the first sample of one
+        # call and steps 1..n come from another.
+        _, first_numbers, first_values = samples_of(slave, reference, 0, steps + 1)
+        _, numbers, values = samples_of(slave, reference, 1, steps)
+        if not first_numbers or first_numbers[0] != 0 or not numbers or numbers[-1] != steps:
+            raise RuntimeError(f"libcosim did not record {name} at t = 0 and t = stop_time")
+        initial = first_values[:1]
+        # A component stepping every n base steps is sampled when its step ends; between
+        # those points its values hold, as in the master's table.
+        held = np.full(steps + 1, np.nan)
+        held[0] = initial[0]
+        held[np.asarray(numbers, dtype=int)] = values
+        filled = np.maximum.accumulate(np.where(np.isnan(held), 0, np.arange(steps + 1)))
+        samples[name] = held[filled]
+    time = np.arange(steps + 1) * round(step * 1e9) * 1e-9  # integer ns, as libcosim
     return {"time": time, **samples}
