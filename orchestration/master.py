@@ -168,6 +168,37 @@ class _Layout:
                 instance.get_real, _value_refs(refs), n_out, out_ptr, out_view)
         return plan, buffer
 
+    def discrete_recorder(self, discrete: np.ndarray):
+        """``record(row)`` reading the Integer/Boolean signals into ``discrete[row]`` with
+        one raw call per component and type, or None when there are none."""
+        groups = {}
+        for col, signal in enumerate(self.discrete_signals):
+            component, _, name = signal.partition(".")
+            variable = self.variables[component][name]
+            groups.setdefault((component, variable.type), []).append(
+                (col, variable.valueReference))
+        reads = []
+        for (component, kind), entries in groups.items():
+            instance = self.instances[component]
+            buffer = np.zeros(len(entries), dtype=np.int32)
+            getter = instance.get_integer if kind == "Integer" else instance.get_boolean
+            reads.append((component, instance.component, getter,
+                          _value_refs([vr for _, vr in entries]), len(entries),
+                          ctypes.cast(buffer.ctypes.data, ctypes.POINTER(ctypes.c_int)),
+                          buffer, [col for col, _ in entries]))
+        if not reads:
+            return None
+
+        def record(row):
+            values = discrete[row]
+            for name, comp, getter, refs, n, pointer, buffer, columns in reads:
+                if (status := getter(comp, refs, n, pointer)) > 1:
+                    raise FmuFailure(name, "fmi2GetInteger", status, math.nan)
+                values[columns] = buffer
+
+        record.buffers = [r[6] for r in reads]  # keep the buffers alive with the pointers
+        return record
+
     def record_copies(self, record: np.ndarray):
         """``(row_slice, table_view)`` pairs that copy the table into a record row,
         merged where both are contiguous."""
@@ -350,7 +381,7 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         layout = _Layout(scenario, variables, instances)
         n_rows = n_steps // rec_mult + 1 + (n_steps % rec_mult != 0)
         record = np.zeros((n_rows, len(layout.columns)), order="F")
-        discrete = np.zeros((n_rows, len(layout.discrete_signals)))
+        discrete = np.zeros((n_rows, len(layout.discrete_signals)), order="F")
         plans, buffers = {}, []
         for name, component in scenario.components.items():
             plans[name], buffer = layout.component_plan(name, h, component.step_multiple)
@@ -367,10 +398,7 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
                              if p % scenario.components[n].step_multiple == 0)
                        for p in range(period))
         copies = layout.record_copies(record)
-        extra = None
-        if layout.discrete_signals:
-            def extra(row):
-                discrete[row] = _read_discrete(layout)
+        extra = layout.discrete_recorder(discrete)
 
         _initialize(scenario, instances, plans)
         _record_row(record, copies, extra, 0)
@@ -492,17 +520,6 @@ def _record_row(record, copies, extra, row) -> None:
         values[columns] = segment
     if extra is not None:
         extra(row)
-
-
-def _read_discrete(layout) -> list:
-    values = []
-    for signal in layout.discrete_signals:
-        component, _, name = signal.partition(".")
-        variable = layout.variables[component][name]
-        slave = layout.instances[component].slave
-        getter = slave.getInteger if variable.type == "Integer" else slave.getBoolean
-        values.append(float(getter([variable.valueReference])[0]))
-    return values
 
 
 def _failure_message(failure: FmuFailure, instances: dict, layout) -> str:
