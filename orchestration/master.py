@@ -349,8 +349,10 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
     build : bool
         Build missing or outdated FMUs of this repository into ``fmu_dir`` first.
     profile : bool
-        Time every FMI call of the loop (slower); the seconds per component go to
-        ``RunResult.timing``.
+        Also time every FMI call of the loop (slower): the seconds per component go to
+        ``RunResult.timing["fmu_calls_s"]``. ``timing`` always holds ``steps`` and
+        ``loop_s``, the wall time of the stepping loop (events and progress included,
+        instantiation and initialisation not).
 
     Returns
     -------
@@ -425,9 +427,9 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
             rows += 1
         steps_done = n_steps
         clean = True
+        timing = {"steps": n_steps, "loop_s": loop_s}
         if profile:
-            timing = {"steps": n_steps, "loop_s": loop_s,
-                      "fmu_calls_s": {n: s[0] for n, s in spent.items()}}
+            timing["fmu_calls_s"] = {n: s[0] for n, s in spent.items()}
     except FmuFailure as failure:
         status = "failed"
         rows = failure.rows or 0

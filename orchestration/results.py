@@ -49,7 +49,9 @@ class RunResult:
     steps_done : int
         Base communication steps completed.
     timing : dict or None
-        With ``run(..., profile=True)``: seconds spent in each component's FMI calls.
+        ``steps`` and ``loop_s`` (wall time of the stepping loop) of a run that finished;
+        with ``run(..., profile=True)`` also ``fmu_calls_s``, the seconds spent in each
+        component's FMI calls.
     """
 
     time: np.ndarray
