@@ -199,9 +199,9 @@ class _Layout:
         record.buffers = [r[6] for r in reads]  # keep the buffers alive with the pointers
         return record
 
-    def record_copies(self, record: np.ndarray):
-        """``(row_slice, table_view)`` pairs that copy the table into a record row,
-        merged where both are contiguous."""
+    def record_copies(self):
+        """``(first column, end column, table view)`` triples that copy the table into a
+        record row, merged where both are contiguous (one copy in the usual case)."""
         spans = []
         for col, signal in enumerate(self.columns):
             component, _, variable = signal.partition(".")
@@ -211,7 +211,8 @@ class _Layout:
                 spans[-1][3] += 1
             else:
                 spans.append([col, col + 1, index, index + 1])
-        return tuple((slice(a, b), self.table[i:j]) for a, b, i, j in spans)
+        table = memoryview(self.table)
+        return tuple((a, b, table[i:j]) for a, b, i, j in spans)
 
 
 def _first_bad(view, names) -> str:
@@ -221,10 +222,12 @@ def _first_bad(view, names) -> str:
     return "?"
 
 
-def _gauss_seidel(phases, k_start, k_stop, h, record, copies, extra, rec_mult, state):
+def _gauss_seidel(phases, k_start, k_stop, h, record, width, copies, extra, rec_mult,
+                  state):
     """Steps ``k_start .. k_stop - 1``; ``state`` = [next record row, steps until it].
 
-    ``copies`` copy the table into a record row; ``extra(row)``, when given, records the
+    ``record`` is the flat memoryview of the (rows, ``width``) record array, ``copies``
+    copy the table into one of its rows; ``extra(row)``, when given, records the
     Integer/Boolean signals."""
     isfinite = math.isfinite
     n_phases = len(phases)
@@ -247,9 +250,9 @@ def _gauss_seidel(phases, k_start, k_stop, h, record, copies, extra, rec_mult, s
             countdown -= 1
             if not countdown:
                 countdown = rec_mult
-                values = record[row]
-                for columns, segment in copies:
-                    values[columns] = segment
+                offset = row * width
+                for a, b, segment in copies:
+                    record[offset + a:offset + b] = segment
                 if extra is not None:
                     extra(row)
                 row += 1
@@ -259,7 +262,8 @@ def _gauss_seidel(phases, k_start, k_stop, h, record, copies, extra, rec_mult, s
     state[0], state[1] = row, countdown
 
 
-def _jacobi(phases, k_start, k_stop, h, record, copies, extra, rec_mult, state):
+def _jacobi(phases, k_start, k_stop, h, record, width, copies, extra, rec_mult,
+            state):
     """As :func:`_gauss_seidel`, every component stepping on the outputs at ``t_k``."""
     isfinite = math.isfinite
     n_phases = len(phases)
@@ -285,9 +289,9 @@ def _jacobi(phases, k_start, k_stop, h, record, copies, extra, rec_mult, state):
             countdown -= 1
             if not countdown:
                 countdown = rec_mult
-                values = record[row]
-                for columns, segment in copies:
-                    values[columns] = segment
+                offset = row * width
+                for a, b, segment in copies:
+                    record[offset + a:offset + b] = segment
                 if extra is not None:
                     extra(row)
                 row += 1
@@ -382,7 +386,9 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
             _call(instances[name], "fmi2Instantiate", instances[name].instantiate)
         layout = _Layout(scenario, variables, instances)
         n_rows = n_steps // rec_mult + 1 + (n_steps % rec_mult != 0)
-        record = np.zeros((n_rows, len(layout.columns)), order="F")
+        width = len(layout.columns)
+        record = np.zeros((n_rows, width))
+        record_view = memoryview(record.reshape(-1))
         discrete = np.zeros((n_rows, len(layout.discrete_signals)), order="F")
         plans, buffers = {}, []
         for name, component in scenario.components.items():
@@ -399,11 +405,11 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         phases = tuple(tuple(plans[n] for n in scenario.order
                              if p % scenario.components[n].step_multiple == 0)
                        for p in range(period))
-        copies = layout.record_copies(record)
+        copies = layout.record_copies()
         extra = layout.discrete_recorder(discrete)
 
         _initialize(scenario, instances, plans)
-        _record_row(record, copies, extra, 0)
+        _record_row(record_view, width, copies, extra, 0)
         state = [1, rec_mult]
         loop = _gauss_seidel if scenario.scheme == "gauss-seidel" else _jacobi
         pending = [(_event_step(e.time, h), e) for e in scenario.events]
@@ -416,14 +422,14 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
             if k >= n_steps:
                 break
             k_next = min(n_steps, k + chunk, pending[0][0] if pending else n_steps)
-            loop(phases, k, k_next, h, record, copies, extra, rec_mult, state)
+            loop(phases, k, k_next, h, record_view, width, copies, extra, rec_mult, state)
             k = k_next
             if on_progress is not None:
                 on_progress(k * h, scenario.stop_time)
         loop_s = wall_clock.perf_counter() - loop_started
         rows = state[0]
         if n_steps % rec_mult:
-            _record_row(record, copies, extra, rows)
+            _record_row(record_view, width, copies, extra, rows)
             rows += 1
         steps_done = n_steps
         clean = True
@@ -455,9 +461,10 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         time[-1] = scenario.stop_time
     signals = {}
     if layout is not None:
+        columns = np.ascontiguousarray(record[:rows].T)
         for name in names:
             if name in layout.columns:
-                signals[name] = record[:rows, layout.columns.index(name)]
+                signals[name] = columns[layout.columns.index(name)]
             else:
                 signals[name] = discrete[:rows, layout.discrete_signals.index(name)]
     units = {}
@@ -516,10 +523,10 @@ def _apply_event(event, instances: dict, t: float) -> None:
                 from None
 
 
-def _record_row(record, copies, extra, row) -> None:
-    values = record[row]
-    for columns, segment in copies:
-        values[columns] = segment
+def _record_row(record, width, copies, extra, row) -> None:
+    offset = row * width
+    for a, b, segment in copies:
+        record[offset + a:offset + b] = segment
     if extra is not None:
         extra(row)
 
