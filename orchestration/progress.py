@@ -32,7 +32,7 @@ class ProgressBar:
         self.stream = sys.stderr if stream is None else stream
         self.label = label
         self.enabled = force or bool(getattr(self.stream, "isatty", lambda: False)())
-        self.started = time.perf_counter()
+        self.started = None  # set by the first update, so set-up time is not in the ETA
         self.last_draw = -MIN_INTERVAL_S
         self.drawn = False
 
@@ -40,6 +40,8 @@ class ProgressBar:
         if not self.enabled:
             return
         now = time.perf_counter()
+        if self.started is None:
+            self.started = now
         total = stop_time or self.stop_time
         if now - self.last_draw < MIN_INTERVAL_S and t < total:
             return

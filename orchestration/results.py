@@ -9,7 +9,6 @@ samples it has, and ``run.json`` says ``"status": "failed"`` and until when they
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import platform
@@ -94,16 +93,15 @@ def write_whole(path: Path, data: bytes | str) -> Path:
 
 
 def results_csv(result: RunResult) -> str:
-    """``results.csv`` text: a header ``time,<signals>`` and one row per sample, full
-    precision (``%.17g``)."""
+    """``results.csv`` text: a header ``time,<signals>`` and one row per sample, each
+    value in Python's shortest round-trip form (exact when read back)."""
     names = list(result.signals)
     columns = [np.asarray(result.time, float)] + [np.asarray(result.signals[n], float)
                                                   for n in names]
-    table = np.column_stack(columns) if columns[0].size else np.empty((0, len(columns)))
-    stream = io.StringIO()
-    stream.write(",".join(["time", *names]) + "\n")
-    np.savetxt(stream, table, fmt="%.17g", delimiter=",")
-    return stream.getvalue()
+    rows = np.column_stack(columns).tolist() if columns[0].size else []
+    lines = [",".join(["time", *names])]
+    lines.extend(",".join(map(repr, row)) for row in rows)
+    return "\n".join(lines) + "\n"
 
 
 def read_results_csv(path) -> tuple[np.ndarray, dict]:

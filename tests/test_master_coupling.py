@@ -186,3 +186,22 @@ def test_result_carries_the_resolved_scenario_and_checksums(fmu_dir):
     assert all(len(v) == 64 for v in result.fmu_checksums.values())
     assert result.steps_done == 5 and result.wall_time_s > 0
     assert not math.isnan(result.signals["plant.x"][-1])
+
+
+def test_progress_is_reported_up_to_the_stop_time(fmu_dir):
+    import io
+
+    from orchestration.progress import ProgressBar
+
+    seen = []
+    run(closed_loop_scenario(fmu_dir, "gauss-seidel", 1e-3, 0.5), fmu_dir,
+        progress=lambda t, stop: seen.append((t, stop)))
+    times = [t for t, _ in seen]
+    assert times == sorted(times) and times[-1] == pytest.approx(0.5) and len(times) > 10
+    stream = io.StringIO()
+    bar = ProgressBar(0.5, stream=stream, force=True)
+    for t in times:
+        bar(t)
+    bar.close()
+    assert "100.0%" in stream.getvalue() and stream.getvalue().endswith("\n")
+    assert ProgressBar(1.0, stream=io.StringIO()).enabled is False  # not a terminal
