@@ -12,8 +12,9 @@ Tolerance: 1e-10 on every recorded signal. Measured: libcosim 1.9e-14 (controlle
 plant.q3 3.7e-15): its time points are integer nanoseconds converted to seconds, which differ
 from the master's k*h by one ulp (up to 4.4e-16 s) at 676 of the 2501 points, and its step
 sizes are differences of two such points, so not exactly h either; the container 0
-(bit-identical: the components get the same times and step sizes as from the master). What a real difference looks like: Gauss-Seidel instead of Jacobi (the plant
-steps with the command of t_{k+1}) moves q3 by 1.1e-4 rad and tau1_cmd by 1.4e-3 N m;
+(bit-identical: the components get the same times and step sizes as from the master).
+What a real difference looks like: Gauss-Seidel instead of Jacobi (the plant steps with the
+command of t_{k+1}) moves q3 by 1.1e-4 rad and tau1_cmd by 1.4e-3 N m;
 leaving out the payload event moves q3 by 0.028 rad.
 
 Initialisation: libcosim and the container read outputs and set inputs in initialization
