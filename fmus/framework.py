@@ -25,6 +25,7 @@ from __future__ import annotations
 import ctypes
 import json
 import math
+import operator
 from dataclasses import dataclass
 from typing import Any, ClassVar
 from xml.etree.ElementTree import Element, SubElement
@@ -36,6 +37,9 @@ PARAMETER = "parameter"
 INITIALIZING_GETTERS = ("get_real", "get_integer", "get_boolean")
 INPUT = "input"
 OUTPUT = "output"
+# Distinct value-reference lists whose checked getters/setters are kept per instance (a
+# master uses a few, the same every step); beyond it the cache starts over.
+MAX_CACHED_REFERENCE_LISTS = 64
 
 # SI base-unit exponents (FMI 2.0 <BaseUnit>) of every unit the models use.
 UNIT_DEFINITIONS: dict[str, dict[str, float]] = {
@@ -132,9 +136,14 @@ class CoreSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self.core = None
         self.start_time = 0.0
+        # value reference -> attribute name of the declared variables (fast get/set).
+        self._declared = {}
+        self._real_reads, self._integer_reads, self._real_writes = {}, {}, {}
         for var in self.variables:
             setattr(self, var.name, var.start)
-            self.register_variable(self._fmi_variable(var))
+            fmi_variable = self._fmi_variable(var)
+            self.register_variable(fmi_variable)
+            self._declared[fmi_variable.value_reference] = var.name
 
     @staticmethod
     def _fmi_variable(var: Variable):
@@ -180,6 +189,59 @@ class CoreSlave(Fmi2Slave):
                 if not math.isfinite(value):
                     raise ValueError(f"{self.modelName}: {var.causality} {var.name} = "
                                      f"{value!r} is not finite")
+
+    # -- FMI value access ----------------------------------------------------------------
+    # pythonfmu looks every value reference up and calls a lambda per value, on every call
+    # (about 0.4 us a value). A master reads and writes the same references every step, so
+    # the first call with a list of references goes through pythonfmu's own checks (same
+    # errors for an unknown reference or a wrong type); once it succeeded, the list maps to
+    # one attribute getter (or the names to set), used from then on.
+    def get_real(self, vrs):
+        read = self._real_reads.get(tuple(vrs))
+        if read is None:
+            return self._checked_read(self._real_reads, Fmi2Slave.get_real, vrs)
+        return list(map(float, read(self)))
+
+    def get_integer(self, vrs):
+        read = self._integer_reads.get(tuple(vrs))
+        if read is None:
+            return self._checked_read(self._integer_reads, Fmi2Slave.get_integer, vrs)
+        return list(map(int, read(self)))
+
+    def set_real(self, vrs, values):
+        names = self._real_writes.get(tuple(vrs))
+        if names is None:
+            Fmi2Slave.set_real(self, vrs, values)
+            self._remember(self._real_writes, vrs, self._declared_names(vrs))
+            return
+        for name, value in zip(names, values):
+            setattr(self, name, value)
+
+    def _declared_names(self, vrs):
+        """Attribute names of the references, or None if one is not a declared variable
+        (e.g. registered by a subclass with its own getter)."""
+        names = tuple(self._declared.get(vr) for vr in vrs)
+        return None if None in names else names
+
+    def _checked_read(self, cache, get, vrs):
+        values = get(self, vrs)
+        names = self._declared_names(vrs)
+        if names is not None:
+            if len(names) == 1:
+                one = operator.attrgetter(names[0])
+                self._remember(cache, vrs, lambda slave: (one(slave),))
+            else:
+                self._remember(cache, vrs, operator.attrgetter(*names) if names
+                               else lambda slave: ())
+        return values
+
+    @staticmethod
+    def _remember(cache, vrs, value):
+        if value is None:
+            return
+        if len(cache) >= MAX_CACHED_REFERENCE_LISTS:
+            cache.clear()
+        cache[tuple(vrs)] = value
 
     # -- FMI -----------------------------------------------------------------------------
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
