@@ -8,8 +8,8 @@ q̈_controlled = f̂ + b̂ τ1.
 
 from __future__ import annotations
 
-from plant.arm import ArmParameters
-from plant.reduced import DEFAULT_MIN_COUPLING, reduced_model
+from plant.arm import ArmParameters, constants_of
+from plant.reduced import DEFAULT_MIN_COUPLING, reduced_model_of
 
 
 class NominalModel:
@@ -30,6 +30,8 @@ class NominalModel:
         if not min_coupling > 0.0:
             raise ValueError(f"min_coupling = {min_coupling!r} must be > 0")
         self.min_coupling = min_coupling
+        # The arm is frozen: its configuration-independent products are computed once.
+        self._constants = constants_of(self.arm)
 
     def __call__(self, controlled_joint, q, qd):
-        return reduced_model(controlled_joint, q, qd, self.arm, self.min_coupling)
+        return reduced_model_of(controlled_joint, q, qd, self._constants, self.min_coupling)

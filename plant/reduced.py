@@ -39,12 +39,16 @@ def _check_joint(controlled_joint):
         raise ValueError(f"controlled_joint = {controlled_joint!r} must be 1, 2 or 3")
 
 
-def _locked_terms(controlled_joint, q, qd, params: ArmParameters):
-    q1, q2, q3 = (float(v) for v in q)
-    qd1 = float(qd[0])
-    qd2 = float(qd[1]) if controlled_joint == 2 else 0.0
-    qd3 = float(qd[2]) if controlled_joint == 3 else 0.0
-    return dynamics_terms(q1, q2, q3, qd1, qd2, qd3, constants_of(params))
+def _locked_terms(controlled_joint, q, qd, constants):
+    q1, q2, q3 = q
+    qd1 = qd[0]
+    qd2 = qd[1] if controlled_joint == 2 else 0.0
+    qd3 = qd[2] if controlled_joint == 3 else 0.0
+    return dynamics_terms(q1, q2, q3, qd1, qd2, qd3, constants)
+
+
+def _floats(values):
+    return tuple(float(v) for v in values)
 
 
 def coupling_inertia(controlled_joint: int, q, params: ArmParameters) -> float:
@@ -53,7 +57,8 @@ def coupling_inertia(controlled_joint: int, q, params: ArmParameters) -> float:
     ``m31`` for joint 3, ``m21`` for joint 2 and ``m11`` for joint 1.
     """
     _check_joint(controlled_joint)
-    m11, m12, m13 = _locked_terms(controlled_joint, q, (0.0, 0.0, 0.0), params)[:3]
+    m11, m12, m13 = _locked_terms(controlled_joint, _floats(q), (0.0, 0.0, 0.0),
+                                  constants_of(params))[:3]
     return (m11, m12, m13)[controlled_joint - 1]
 
 
@@ -76,8 +81,17 @@ def reduced_model(controlled_joint: int, q, qd, params: ArmParameters,
     CouplingSingularityError
         ``|m31|`` (joint 3) or ``|m21|`` (joint 2) is below ``min_coupling``.
     """
+    return reduced_model_of(controlled_joint, _floats(q), _floats(qd), constants_of(params),
+                            min_coupling)
+
+
+def reduced_model_of(controlled_joint: int, q: tuple, qd: tuple, constants: tuple,
+                     min_coupling: float = DEFAULT_MIN_COUPLING) -> tuple[float, float]:
+    """:func:`reduced_model` with the arm's :func:`plant.arm.arm_constants` computed once
+    by the caller and ``q``, ``qd`` tuples of 3 floats (a controller's per-sample call)."""
     _check_joint(controlled_joint)
-    m11, m12, m13, m22, _, m33, c1, c2, c3 = _locked_terms(controlled_joint, q, qd, params)
+    m11, m12, m13, m22, _, m33, c1, c2, c3 = _locked_terms(controlled_joint, q, qd,
+                                                             constants)
     if controlled_joint == 1:
         return -c1 / m11, 1.0 / m11
     if controlled_joint == 3:
@@ -87,8 +101,7 @@ def reduced_model(controlled_joint: int, q, qd, params: ArmParameters,
     if not abs(coupling) >= min_coupling:
         raise CouplingSingularityError(
             f"coupling inertia {name} = {coupling:.3g} kg·m2 is below min_coupling = "
-            f"{min_coupling:.3g} at q = ({float(q[0]):.4f}, {float(q[1]):.4f}, "
-            f"{float(q[2]):.4f}) rad: joint {controlled_joint} cannot be driven from "
-            "joint 1 there")
+            f"{min_coupling:.3g} at q = ({q[0]:.4f}, {q[1]:.4f}, {q[2]:.4f}) rad: joint "
+            f"{controlled_joint} cannot be driven from joint 1 there")
     det = m11 * m_jj - coupling * coupling
     return (coupling * c1 - m11 * c_j) / det, -coupling / det
