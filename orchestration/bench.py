@@ -1,0 +1,542 @@
+"""``passive-arm bench``: how fast the co-simulation runs, measured on this machine.
+
+Every timed case runs in a fresh Python subprocess (``python -m orchestration.bench
+--case NAME``), so its peak RSS (``resource.getrusage``) is its own and no case warms the
+caches of another. Inside a case the first run is a warm-up (imports, FMU unzip and load:
+reported as ``cold_wall_s``); the ``repeat`` runs after it give the median and range.
+
+Cases
+    ``paper``       the paper scenario (``paper_afsc``: AFSC, 24 s at 1 ms, Gauss-Seidel)
+                    through our master. Its actuator is ``direct`` (the paper's assumption:
+                    ``tau1 = controller.tau1_cmd``, two FMUs); ``paper_ideal`` is the same
+                    with the IdealActuator FMU in between (three FMUs).
+    ``profile``     the paper scenario with the master's timing mode: seconds inside each
+                    FMU's FMI calls; master overhead per step = loop time of the normal run
+                    minus those.
+    ``plain``       the same plant and controller cores (built by the FMU classes from the
+                    same parameters) stepped in a plain Python loop, no FMI: the floor for
+                    this language. Checked against the master's q3.
+    ``libcosim``    the same FMUs run by libcosim from the exported SSP (its fixed-step
+                    algorithm is Jacobi: every FMU steps on the outputs of ``t_k``).
+    ``dc_motor``    the paper scenario with ``actuator=dc_motor`` (voltage output, three FMUs).
+    ``memory_short``/``memory_long``  the paper scenario run for ``--memory-short`` and
+                    ``--long-run`` simulated seconds recorded every ``--record-interval``:
+                    peak RSS must not grow beyond the size of the extra recorded samples.
+    ``sweep_1``/``sweep_2``  the same small sweep (paper AFSC, disturbance seeds) with 1
+                    and 2 Dask workers (``orchestration.sweep.run_sweep``): runs per minute.
+
+Writes ``bench.json`` in ``--out`` and prints the table with the targets of issue 8.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+PAPER_SCENARIO = "paper_afsc"
+TARGET_PAPER_WALL_S = 0.8
+TARGET_FLOOR_RATIO = 3.0
+TARGET_SWEEP_SPEEDUP = 1.7
+TARGET_PEAK_RSS_MB = 200.0
+# RSS growth of the long run over the short one allowed beyond its extra recorded samples.
+RSS_GROWTH_SLACK_MB = 10.0
+JSON_NAME = "bench.json"
+
+# (case, what it runs) in the order they are measured and printed.
+CASE_DESCRIPTIONS = {
+    "paper": "paper scenario, master (AFSC, direct actuator, 2 FMUs)",
+    "paper_ideal": "paper scenario, master, IdealActuator FMU (3 FMUs)",
+    "profile": "paper scenario, master timing mode",
+    "plain": "plain Python loop over the same cores, no FMI",
+    "libcosim": "libcosim on the exported SSP (same FMUs)",
+    "dc_motor": "paper scenario, master, actuator=dc_motor (3 FMUs)",
+    "memory_short": "memory, short run, decimated recording",
+    "memory_long": "memory, long run, decimated recording",
+}
+
+
+def _peak_rss_mb() -> float:
+    # ru_maxrss is in KiB on Linux.
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _load_average() -> list[float]:
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return []
+
+
+def length_overrides(stop_time) -> list[str]:
+    """Overrides running the paper scenario for ``stop_time`` s (None: as it is); a run
+    shorter than the payload change gets it at half its length."""
+    from orchestration.scenario import load_scenario
+
+    if stop_time is None:
+        return []
+    overrides = [f"experiment.stop_time={stop_time!r}"]
+    for i, event in enumerate(load_scenario(PAPER_SCENARIO).events):
+        if event.time > stop_time:
+            overrides.append(f"events.{i}.time={stop_time / 2!r}")
+    return overrides
+
+
+def _paper(overrides=(), stop_time=None):
+    from orchestration.scenario import load_scenario
+
+    return load_scenario(PAPER_SCENARIO, [*overrides, *length_overrides(stop_time)])
+
+
+def _timed_runs(scenario, fmu_dir, repeat):
+    """Warm-up run, then ``repeat`` timed runs of our master."""
+    from orchestration.master import run
+
+    cold = run(scenario, fmu_dir, build=False)
+    if not cold.ok:
+        raise RuntimeError(f"{scenario.name} failed: {cold.error}")
+    walls, cpus = [], []
+    for _ in range(repeat):
+        cpu = time.process_time()
+        result = run(scenario, fmu_dir, build=False)
+        cpus.append(time.process_time() - cpu)
+        walls.append(result.wall_time_s)
+    return cold, result, walls, cpus
+
+
+# -- the cases (each runs in its own subprocess) -------------------------------------------
+
+def case_master(fmu_dir, repeat, stop_time, overrides=()):
+    scenario = _paper(overrides, stop_time)
+    cold, result, walls, cpus = _timed_runs(scenario, fmu_dir, repeat)
+    return {"walls_s": walls, "cpu_s": cpus, "cold_wall_s": cold.wall_time_s,
+            "simulated_s": scenario.stop_time, "steps": scenario.n_steps,
+            "components": list(scenario.components), "scheme": scenario.scheme,
+            "actuator": scenario.actuator, "status": result.status}
+
+
+def case_profile(fmu_dir, repeat, stop_time):
+    """Normal runs (loop time) and timing-mode runs (time inside each FMU's calls)."""
+    from orchestration.master import run
+
+    scenario = _paper((), stop_time)
+    run(scenario, fmu_dir, build=False)
+    loops, calls = [], {}
+    for _ in range(repeat):
+        timed = run(scenario, fmu_dir, build=False, profile=True)
+        for name, seconds in timed.timing["fmu_calls_s"].items():
+            calls.setdefault(name, []).append(seconds)
+        loops.append(timed.timing["loop_s"])
+    return {"timed_loop_s": loops, "fmu_calls_s": calls, "steps": scenario.n_steps,
+            "timing_keys": sorted(timed.timing)}
+
+
+def _model_classes():
+    import importlib.util
+
+    from fmus.build import discover_models
+
+    classes = {}
+    for model in discover_models():
+        spec = importlib.util.spec_from_file_location(model.script.stem, model.script)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        classes[model.model_identifier] = getattr(module, model.model_identifier)
+    return classes
+
+
+def _slave(cls, name, component, start_time=0.0):
+    """A model's slave object driven directly (no FMI): parameters and start values set,
+    initialised, so its ``core`` is the core the FMU would step."""
+    slave = cls(instance_name=name)
+    for variable, value in {**component.parameters, **component.start}.items():
+        setattr(slave, variable, value)
+    slave.setup_experiment(start_time)
+    slave.exit_initialization_mode()
+    return slave
+
+
+def plain_loop(scenario):
+    """The paper system (controller -> plant, Gauss-Seidel, zero-order hold) on the bare
+    cores. Returns ``(wall_s, q3)`` with q3 at every communication point."""
+    classes = _model_classes()
+    comps = scenario.components
+    if set(comps) != {"plant", "controller"}:
+        raise ValueError(f"plain loop: expects the direct-actuator paper system, got "
+                         f"{sorted(comps)}")
+    plant = _slave(classes[comps["plant"].fmu], "plant", comps["plant"]).core
+    controller = _slave(classes[comps["controller"].fmu], "controller",
+                        comps["controller"]).core
+    h, n = scenario.step, scenario.n_steps
+    changes = {}
+    for event in scenario.events:
+        for endpoint, value in event.values.items():
+            if endpoint != "plant.payload_mass":
+                raise ValueError(f"plain loop: event on {endpoint} is not supported")
+            changes[math.ceil(event.time / h - 1e-9)] = value
+    payload = comps["plant"].start.get("payload_mass", 0.0)
+    q3 = [0.0] * (n + 1)
+    q3[0] = plant.q[2]
+    started = time.perf_counter()
+    for k in range(n):
+        t = k * h
+        if k in changes:
+            payload = changes[k]
+        q1, q2, q3_k = plant.q
+        qd1, qd2, qd3 = plant.qd
+        out = controller.step(t, h, q1, q2, q3_k, qd1, qd2, qd3)
+        plant.step(t, h, out.tau1_cmd, out.brake2_cmd, out.brake3_cmd, payload)
+        q3[k + 1] = plant.q[2]
+    return time.perf_counter() - started, q3
+
+
+def case_plain(fmu_dir, repeat, stop_time):
+    from orchestration.master import run
+
+    scenario = _paper((), stop_time)
+    plain_loop(scenario)
+    walls, cpus = [], []
+    for _ in range(repeat):
+        cpu = time.process_time()
+        wall, q3 = plain_loop(scenario)
+        cpus.append(time.process_time() - cpu)
+        walls.append(wall)
+    reference = run(scenario, fmu_dir, build=False)
+    master_q3 = reference.signals["plant.q3"]
+    worst = max(abs(a - b) for a, b in zip(master_q3, q3))
+    return {"walls_s": walls, "cpu_s": cpus, "simulated_s": scenario.stop_time,
+            "steps": scenario.n_steps, "max_abs_q3_difference_to_master_rad": worst}
+
+
+def case_libcosim(fmu_dir, repeat, stop_time):
+    try:
+        import libcosimpy  # noqa: F401
+    except ImportError:
+        return {"skipped": "libcosimpy is not installed"}
+    from fmus.build import build_all
+    from orchestration.ssp import export_ssp, run_libcosim
+    from orchestration.system import check_against_fmus, recorded_signals, resolve_fmus
+
+    scenario = _paper((), stop_time)
+    variables = check_against_fmus(scenario, resolve_fmus(scenario, fmu_dir, build=False))
+    record = recorded_signals(scenario, variables)
+    with tempfile.TemporaryDirectory(prefix="passive_arm_bench_") as scratch:
+        ssp = export_ssp(scenario, build_all(fmu_dir), Path(scratch) / "paper.ssp")
+        walls, cpus = [], []
+        for i in range(repeat + 1):
+            started, cpu = time.perf_counter(), time.process_time()
+            run_libcosim(ssp, scenario.stop_time, scenario.step, record)
+            wall = time.perf_counter() - started
+            if i == 0:
+                cold = wall
+            else:
+                walls.append(wall)
+                cpus.append(time.process_time() - cpu)
+    return {"walls_s": walls, "cpu_s": cpus, "cold_wall_s": cold, "simulated_s": scenario.stop_time,
+            "steps": scenario.n_steps, "recorded": len(record)}
+
+
+def case_memory(fmu_dir, stop_time, record_interval):
+    from orchestration.master import run
+
+    run(_paper((), 0.01), fmu_dir, build=False)  # imports and FMU loading
+    scenario = _paper([f"experiment.record_interval={record_interval!r}"], stop_time)
+    result = run(scenario, fmu_dir, build=False)
+    record_mb = sum(v.nbytes for v in result.signals.values()) / 2**20
+    return {"walls_s": [result.wall_time_s], "simulated_s": scenario.stop_time,
+            "steps": scenario.n_steps, "status": result.status,
+            "record_interval_s": record_interval, "recorded_mb": record_mb}
+
+
+def _run_case(args) -> dict:
+    name, fmu_dir, repeat = args.case, args.fmu_dir, args.repeat
+    stop = args.stop_time
+    if name == "paper":
+        out = case_master(fmu_dir, repeat, stop)
+    elif name == "paper_ideal":
+        out = case_master(fmu_dir, repeat, stop, ["actuator=ideal"])
+    elif name == "dc_motor":
+        out = case_master(fmu_dir, repeat, stop, ["actuator=dc_motor"])
+    elif name == "profile":
+        out = case_profile(fmu_dir, repeat, stop)
+    elif name == "plain":
+        out = case_plain(fmu_dir, repeat, stop)
+    elif name == "libcosim":
+        out = case_libcosim(fmu_dir, repeat, stop)
+    elif name in ("memory_short", "memory_long"):
+        out = case_memory(fmu_dir, stop, args.record_interval)
+    else:
+        raise ValueError(f"unknown bench case {name!r}; known: {sorted(CASE_DESCRIPTIONS)}")
+    out["peak_rss_mb"] = _peak_rss_mb()
+    return out
+
+
+def _case_in_subprocess(name, fmu_dir, repeat, stop_time, record_interval=None) -> dict:
+    command = [sys.executable, "-m", "orchestration.bench", "--case", name,
+               "--fmu-dir", str(fmu_dir), "--repeat", str(repeat),
+               "--stop-time", repr(stop_time)]
+    if record_interval is not None:
+        command += ["--record-interval", repr(record_interval)]
+    done = subprocess.run(command, capture_output=True, text=True)
+    lines = done.stdout.strip().splitlines()
+    try:
+        return json.loads(lines[-1])
+    except (IndexError, json.JSONDecodeError):
+        tail = " | ".join(done.stderr.strip().splitlines()[-3:])
+        return {"error": f"exit {done.returncode}: {tail}"}
+
+
+# -- sweep (runs in this process; the workers are Dask's) ----------------------------------
+
+def sweep_throughput(fmu_dir, out_dir, runs, stop_time, workers) -> dict:
+    from orchestration.sweep import run_sweep, sweep_from_table
+
+    table = {"name": f"bench-sweep-{workers}w", "scenario": PAPER_SCENARIO,
+             "metrics": ["windows.whole.rms_error"],
+             "set": length_overrides(stop_time),
+             "list": {"plant": {"disturbance_seed": list(range(1, runs + 1))}}}
+    sweep = sweep_from_table(table)
+    folder = Path(out_dir) / f"sweep_{workers}w"
+    if (folder / "sweep.csv").exists():
+        (folder / "sweep.csv").unlink()
+    summary = run_sweep(sweep, folder, workers=workers, fmu_dir=fmu_dir)
+    return {"workers": workers, "runs": summary.runs, "failed": summary.failed,
+            "runs_per_minute": summary.runs_per_minute, "wall_s": summary.wall_time_s,
+            "simulated_s_per_run": stop_time or _paper().stop_time}
+
+
+# -- summary -------------------------------------------------------------------------------
+
+def _stats(values):
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    if not values:
+        return None
+    return {"median": statistics.median(values), "min": min(values), "max": max(values),
+            "n": len(values)}
+
+
+def _median(case, key="walls_s"):
+    stats = _stats(case.get(key, [])) if isinstance(case, dict) else None
+    return stats["median"] if stats else math.nan
+
+
+def summarise(cases: dict, sweeps: dict) -> dict:
+    """Derived numbers and the targets, from the raw case results."""
+    derived, targets = {}, []
+    paper = cases.get("paper", {})
+    paper_wall = _median(paper)
+    steps = paper.get("steps", math.nan)
+    derived["paper_wall_s"] = paper_wall
+    derived["paper_real_time_factor"] = paper.get("simulated_s", math.nan) / paper_wall
+    derived["paper_us_per_step"] = paper_wall / steps * 1e6
+    plain_wall = _median(cases.get("plain", {}))
+    derived["master_over_plain"] = paper_wall / plain_wall
+    libcosim_wall = _median(cases.get("libcosim", {}))
+    derived["master_over_libcosim"] = paper_wall / libcosim_wall
+    profile = cases.get("profile", {})
+    if "fmu_calls_s" in profile:
+        per_fmu = {n: _stats(v)["median"] / profile["steps"] * 1e6
+                   for n, v in profile["fmu_calls_s"].items()}
+        derived["fmu_us_per_step"] = per_fmu
+        # The timing mode wraps each call, so its own loop is slower: the overhead is the
+        # normal run's time per step minus the time inside the FMUs' calls.
+        derived["master_overhead_us_per_step"] = (derived["paper_us_per_step"]
+                                                  - sum(per_fmu.values()))
+    rate1 = sweeps.get("1", {}).get("runs_per_minute", math.nan)
+    rate2 = sweeps.get("2", {}).get("runs_per_minute", math.nan)
+    derived["sweep_speedup_2_over_1"] = rate2 / rate1
+    short, long_ = cases.get("memory_short", {}), cases.get("memory_long", {})
+    growth = long_.get("peak_rss_mb", math.nan) - short.get("peak_rss_mb", math.nan)
+    allowed = (long_.get("recorded_mb", math.nan) - short.get("recorded_mb", math.nan)
+               + RSS_GROWTH_SLACK_MB)
+    derived["long_run_rss_growth_mb"] = growth
+    derived["long_run_rss_growth_allowed_mb"] = allowed
+
+    def target(name, value, limit, met):
+        targets.append({"target": name, "value": value, "limit": limit,
+                        "met": bool(met) if math.isfinite(value) else None})
+
+    target("paper wall <= 0.8 s (RTF >= 30)", paper_wall, TARGET_PAPER_WALL_S,
+           paper_wall <= TARGET_PAPER_WALL_S)
+    target("master / plain loop <= 3", derived["master_over_plain"], TARGET_FLOOR_RATIO,
+           derived["master_over_plain"] <= TARGET_FLOOR_RATIO)
+    target("master / libcosim <= 1", derived["master_over_libcosim"], 1.0,
+           derived["master_over_libcosim"] <= 1.0)
+    target("sweep 2 workers / 1 worker >= 1.7", derived["sweep_speedup_2_over_1"],
+           TARGET_SWEEP_SPEEDUP, derived["sweep_speedup_2_over_1"] >= TARGET_SWEEP_SPEEDUP)
+    rss = paper.get("peak_rss_mb", math.nan)
+    target("paper peak RSS < 200 MB", rss, TARGET_PEAK_RSS_MB, rss < TARGET_PEAK_RSS_MB)
+    target("long run RSS flat (growth <= extra record + 10 MB)", growth, allowed,
+           growth <= allowed)
+    return {"derived": derived, "targets": targets}
+
+
+def _fmt(value, unit="", digits=3):
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.{digits}g}{unit}"
+
+
+def format_table(report: dict) -> str:
+    """The printed table: one row per case, then the targets."""
+    lines = [f"passive-arm bench  (load average before {report['machine']['load_before']}, "
+             f"after {report['machine']['load_after']}; {report['machine']['cpus']} CPUs)",
+             f"{'case':58s} {'median':>9s} {'min-max':>17s} {'us/step':>8s} "
+             f"{'RTF':>6s} {'RSS MB':>7s} {'CPU s':>7s}"]
+    for name, description in CASE_DESCRIPTIONS.items():
+        case = report["cases"].get(name)
+        if case is None:
+            continue
+        if "error" in case or "skipped" in case:
+            lines.append(f"{description:58s} {case.get('error') or case.get('skipped')}")
+            continue
+        key = "timed_loop_s" if name == "profile" else "walls_s"
+        stats = _stats(case.get(key, []))
+        if stats is None:
+            continue
+        steps, simulated = case.get("steps"), case.get("simulated_s")
+        per_step = stats["median"] / steps * 1e6 if steps else None
+        rtf = simulated / stats["median"] if simulated else None
+        lines.append(f"{description:58s} {_fmt(stats['median'], ' s'):>9s} "
+                     f"{_fmt(stats['min']) + '-' + _fmt(stats['max'], ' s'):>17s} "
+                     f"{_fmt(per_step):>8s} {_fmt(rtf):>6s} "
+                     f"{_fmt(case.get('peak_rss_mb'), digits=4):>7s} "
+                     f"{_fmt(_median(case, 'cpu_s')):>7s}")
+    for workers, sweep in report["sweeps"].items():
+        if "error" in sweep:
+            lines.append(f"sweep, {workers} worker(s): {sweep['error']}")
+        else:
+            lines.append(f"{'sweep, ' + workers + ' worker(s), runs per minute':58s} "
+                         f"{_fmt(sweep['runs_per_minute'], digits=4):>9s}   "
+                         f"({sweep['runs']} runs of {sweep['simulated_s_per_run']:g} s, "
+                         f"{sweep['failed']} failed)")
+    derived = report["derived"]
+    lines.append("")
+    if "fmu_us_per_step" in derived:
+        fmus = ", ".join(f"{n} {_fmt(v)}" for n, v in derived["fmu_us_per_step"].items())
+        lines.append(f"per step (us): FMU calls {fmus}; master overhead "
+                     f"{_fmt(derived['master_overhead_us_per_step'])}")
+    plain = report["cases"].get("plain", {})
+    if "max_abs_q3_difference_to_master_rad" in plain:
+        lines.append(f"plain loop vs master: max |q3 difference| = "
+                     f"{plain['max_abs_q3_difference_to_master_rad']:.3g} rad")
+    lines.append("targets:")
+    for t in report["targets"]:
+        verdict = {True: "met", False: "NOT MET", None: "not measured"}[t["met"]]
+        lines.append(f"  {t['target']:52s} {_fmt(t['value'], digits=4):>9s} "
+                     f"(limit {_fmt(t['limit'], digits=4)})  {verdict}")
+    return "\n".join(lines)
+
+
+def sizes(quick: bool, long_run: float | None) -> dict:
+    """Run lengths (simulated seconds) and counts of a full or ``--quick`` bench."""
+    if quick:
+        return {"stop_time": 0.2, "memory_short": 0.2, "memory_long": long_run or 1.0,
+                "record_interval": 0.1, "sweep_runs": 2, "sweep_stop_time": 0.2}
+    return {"stop_time": None, "memory_short": 60.0, "memory_long": long_run or 3600.0,
+            "record_interval": 0.1, "sweep_runs": 6, "sweep_stop_time": None}
+
+
+def bench(out_dir, fmu_dir, repeat=5, quick=False, long_run=None, sweep=True,
+          log=print) -> dict:
+    """Run every case; write ``bench.json`` in ``out_dir``; return the report."""
+    from fmus.build import build_all
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    build_all(fmu_dir)
+    size = sizes(quick, long_run)
+    stop = size["stop_time"]
+    report = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
+                          "platform": platform.platform(), "load_before": _load_average()},
+              "settings": {"repeat": repeat, "quick": quick, **size,
+                           "scenario": PAPER_SCENARIO},
+              "cases": {}, "sweeps": {}}
+    stop_of = {"memory_short": size["memory_short"], "memory_long": size["memory_long"]}
+    for name in CASE_DESCRIPTIONS:
+        log(f"bench: {name} ...")
+        memory = name in stop_of
+        report["cases"][name] = _case_in_subprocess(
+            name, fmu_dir, repeat, stop_of.get(name, stop),
+            size["record_interval"] if memory else None)
+    if sweep:
+        sweep_stop = size["sweep_stop_time"]
+        for workers in (1, 2):
+            log(f"bench: sweep with {workers} worker(s) ...")
+            try:
+                report["sweeps"][str(workers)] = sweep_throughput(
+                    fmu_dir, out_dir, size["sweep_runs"], sweep_stop, workers)
+            except Exception as exc:  # noqa: BLE001 - reported, the rest still written
+                report["sweeps"][str(workers)] = {"error": f"{type(exc).__name__}: {exc}"}
+    report["machine"]["load_after"] = _load_average()
+    report.update(summarise(report["cases"], report["sweeps"]))
+    partial = out_dir / f".{JSON_NAME}.partial"
+    partial.write_text(json.dumps(report, indent=1, default=str))
+    partial.replace(out_dir / JSON_NAME)
+    return report
+
+
+# -- command line --------------------------------------------------------------------------
+
+def add_parser(subparsers) -> None:
+    """Register ``passive-arm bench``."""
+    from orchestration.cli import DEFAULT_FMU_DIR, DEFAULT_OUT
+
+    parser = subparsers.add_parser(
+        "bench", help="measure run speed, the plain-loop floor, libcosim, sweeps, memory",
+        description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT / "bench",
+                        help=f"output folder of bench.json (default {DEFAULT_OUT}/bench)")
+    parser.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
+                        help=f"FMU build folder, built when stale (default {DEFAULT_FMU_DIR})")
+    parser.add_argument("--repeat", type=int, default=5,
+                        help="timed repetitions per case after a warm-up (default 5)")
+    parser.add_argument("--quick", action="store_true",
+                        help="tiny sizes (0.2 s runs, 2-run sweeps): a smoke test")
+    parser.add_argument("--long-run", type=float, default=None, metavar="SECONDS",
+                        help="simulated length of the long memory run (default 3600)")
+    parser.add_argument("--no-sweep", action="store_true", help="skip the sweep cases")
+    parser.set_defaults(func=command)
+
+
+def command(args) -> int:
+    if args.repeat < 1:
+        raise ValueError(f"--repeat = {args.repeat} must be >= 1")
+
+    def log(text):
+        print(text, file=sys.stderr, flush=True)
+
+    report = bench(args.out, args.fmu_dir, repeat=args.repeat, quick=args.quick,
+                   long_run=args.long_run, sweep=not args.no_sweep, log=log)
+    print(format_table(report))
+    print(f"bench.json in {args.out}")
+    return 0
+
+
+def _case_main(argv=None) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(description="one bench case (internal)")
+    parser.add_argument("--case", required=True)
+    parser.add_argument("--fmu-dir", type=Path, required=True)
+    parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--stop-time", type=lambda s: None if s == "None" else float(s))
+    parser.add_argument("--record-interval", type=float, default=None)
+    args = parser.parse_args(argv)
+    print(json.dumps(_run_case(args), default=str), flush=True)
+    # Skip the interpreter's teardown: glibc sometimes aborts in a library destructor at
+    # exit after pythonfmu FMUs ran (seen as "corrupted double-linked list" once the
+    # results were printed); the case is over, so nothing is lost.
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(_case_main())
