@@ -168,36 +168,44 @@ class _Layout:
                 instance.get_real, _value_refs(refs), n_out, out_ptr, out_view)
         return plan, buffer
 
-    def discrete_recorder(self, discrete: np.ndarray):
-        """``record(row)`` reading the Integer/Boolean signals into ``discrete[row]`` with
-        one raw call per component and type, or None when there are none."""
+    def discrete_recorder(self, n_rows: int):
+        """The Integer/Boolean signals: ``(record, store, columns)``, where ``record(row)``
+        reads them with one raw call per component and type straight into row ``row`` of
+        ``store`` (int32, one column per signal, ``columns[signal]``); ``record`` is None
+        when there are none."""
         groups = {}
-        for col, signal in enumerate(self.discrete_signals):
+        for signal in self.discrete_signals:
             component, _, name = signal.partition(".")
             variable = self.variables[component][name]
-            groups.setdefault((component, variable.type), []).append(
-                (col, variable.valueReference))
-        reads = []
+            groups.setdefault((component, variable.type), []).append((signal, variable))
+        columns, reads = {}, []
+        store = np.zeros((n_rows, len(self.discrete_signals)), dtype=np.int32)
         for (component, kind), entries in groups.items():
             instance = self.instances[component]
-            buffer = np.zeros(len(entries), dtype=np.int32)
-            getter = instance.get_integer if kind == "Integer" else instance.get_boolean
+            # A private copy of the function taking a plain address, so each row's
+            # destination costs no ctypes pointer object (fmi2Boolean is an int too).
+            getter = instance.slave.dll["fmi2GetInteger" if kind == "Integer"
+                                        else "fmi2GetBoolean"]
+            getter.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint),
+                               ctypes.c_size_t, ctypes.c_void_p]
+            getter.restype = ctypes.c_int
+            first = len(columns)
+            for signal, _ in entries:
+                columns[signal] = len(columns)
             reads.append((component, instance.component, getter,
-                          _value_refs([vr for _, vr in entries]), len(entries),
-                          ctypes.cast(buffer.ctypes.data, ctypes.POINTER(ctypes.c_int)),
-                          buffer, [col for col, _ in entries]))
+                          _value_refs([v.valueReference for _, v in entries]), len(entries),
+                          store.ctypes.data + 4 * first, f"fmi2Get{kind}"))
         if not reads:
-            return None
+            return None, store, columns
+        row_bytes = 4 * store.shape[1]
 
         def record(row):
-            values = discrete[row]
-            for name, comp, getter, refs, n, pointer, buffer, columns in reads:
-                if (status := getter(comp, refs, n, pointer)) > 1:
-                    raise FmuFailure(name, "fmi2GetInteger", status, math.nan)
-                values[columns] = buffer
+            offset = row * row_bytes
+            for name, comp, getter, refs, n, address, call in reads:
+                if (status := getter(comp, refs, n, address + offset)) > 1:
+                    raise FmuFailure(name, call, status, math.nan)
 
-        record.buffers = [r[6] for r in reads]  # keep the buffers alive with the pointers
-        return record
+        return record, store, columns
 
     def record_copies(self):
         """``(first column, end column, table view)`` triples that copy the table into a
@@ -389,7 +397,6 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         width = len(layout.columns)
         record = np.zeros((n_rows, width))
         record_view = memoryview(record.reshape(-1))
-        discrete = np.zeros((n_rows, len(layout.discrete_signals)), order="F")
         plans, buffers = {}, []
         for name, component in scenario.components.items():
             plans[name], buffer = layout.component_plan(name, h, component.step_multiple)
@@ -406,7 +413,7 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
                              if p % scenario.components[n].step_multiple == 0)
                        for p in range(period))
         copies = layout.record_copies()
-        extra = layout.discrete_recorder(discrete)
+        extra, discrete, discrete_columns = layout.discrete_recorder(n_rows)
 
         _initialize(scenario, instances, plans)
         _record_row(record_view, width, copies, extra, 0)
@@ -466,7 +473,7 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
             if name in layout.columns:
                 signals[name] = columns[layout.columns.index(name)]
             else:
-                signals[name] = discrete[:rows, layout.discrete_signals.index(name)]
+                signals[name] = discrete[:rows, discrete_columns[name]].astype(float)
     units = {}
     for name in names:
         component, _, var_name = name.partition(".")

@@ -3,7 +3,7 @@
 - ``ToyCart``: a rotor, ``m x'' = force + bias`` (inertia m, angle x); the step is exact for a force
   held over the step (the double integrator has a closed-form solution).
 - ``ToyPD``: ``u = -kp (x - x_ref) - kd v`` from the inputs at the step's start, held over
-  the step (a sampled controller); counts its steps.
+  the step (a sampled controller); counts its steps (an Integer output).
 - ``ToyFaulty``: raises in ``do_step`` from ``fail_time`` on, or returns NaN from
   ``nan_time`` on.
 """
@@ -77,17 +77,17 @@ class ToyPD(CoreSlave):
         input("x", 0.0, "rad", "angle"),
         input("v", 0.0, "rad/s", "speed"),
         output("u", "N.m", "command"),
-        output("steps", "1", "number of steps taken"),
+        output("steps", None, "number of steps taken (Integer)", start=0, integer=True),
         output("last_t", "s", "start time of the last step"),
     )
 
     def create_core(self):
         self.core = True
-        self.steps, self.last_t = 0.0, -1.0
+        self.steps, self.last_t = 0, -1.0
         self.update_outputs()
 
     def step_core(self, t, dt):
-        self.steps += 1.0
+        self.steps += 1
         self.last_t = t
         self.update_outputs()
 
