@@ -268,7 +268,9 @@ class VoltageOutputStage:
     def step(self, dt, tau_demand, current, omega):
         """One sample: the voltage (V) held over ``dt`` for a torque demand (N·m), the
         measured current (A) and joint speed (rad/s)."""
-        if self.design is None or self.design.sample_time != dt:
+        # Hosts that pass t_{k+1} - t_k vary dt in its last bits; redesign only when the
+        # sample period really changes.
+        if self.design is None or not math.isclose(self.design.sample_time, dt, rel_tol=1e-9):
             self.design = self.design_for(dt)
             self.loop.kp, self.loop.ki = self.design.kp, self.design.ki
         return self.loop.step(dt, tau_demand / self.torque_per_ampere, current, omega)

@@ -108,7 +108,10 @@ class DCMotor(Actuator):
     def _substeps(self, dt):
         """Substep count and length, and the flattened (Ad, Bd, Gx[0], Gu[0]) in contact
         and out of contact, for a step ``dt``."""
-        cached = self._substeps_cache.get(dt)
+        # Hosts that pass t_{k+1} - t_k (libcosim, fmpy's simulate_fmu) vary dt in its last
+        # bits; one cache entry per step length, not per rounding of it.
+        key = round(dt, 12)
+        cached = self._substeps_cache.get(key)
         if cached is None:
             n = max(1, math.ceil(dt / self.max_substep - 1e-9))
             h = dt / n
@@ -118,7 +121,7 @@ class DCMotor(Actuator):
                                                  self.discretize(h, False)))
             decay = math.exp(-h * self.motor.resistance / self.motor.inductance)
             cached = (n, h, modes, decay)
-            self._substeps_cache[dt] = cached
+            self._substeps_cache[key] = cached
         return cached
 
     def gear_torque(self, theta, omega_r, q, omega):

@@ -64,13 +64,15 @@ class TorqueLoopActuator(Actuator):
         return control.sample_system(self.loop_ss, dt, method="zoh")
 
     def _matrices(self, dt):
-        cached = self._discrete.get(dt)
+        # Hosts that pass t_{k+1} - t_k vary dt in its last bits: one entry per step length.
+        key = round(dt, 12)
+        cached = self._discrete.get(key)
         if cached is None:
             d = self.discretize(dt)
             A, B, C = np.asarray(d.A), np.asarray(d.B).ravel(), np.asarray(d.C).ravel()
             cached = (float(A[0, 0]), float(A[0, 1]), float(A[1, 0]), float(A[1, 1]),
                       float(B[0]), float(B[1]), float(C[0]), float(C[1]))
-            self._discrete[dt] = cached
+            self._discrete[key] = cached
         return cached
 
     def step(self, t, dt, command, omega, q):
