@@ -175,7 +175,9 @@ class SweepSummary:
     wall_time_s : float
         Wall time of this call, FMU build and cluster start-up included.
     runs_per_minute : float
-        ``executed`` per minute of the time from first submission to last result.
+        ``executed`` per minute of the time from first submission to last result (after
+        the workers loaded every FMU once, see
+        :func:`orchestration.sweep_worker.warm_up`), NaN when nothing ran.
     out_dir : Path
     table : str
         The summary table (per group: runs, failures, mean/min/max of each metric).
@@ -709,7 +711,10 @@ def _client(workers: int, scheduler: str | None, retries: int):
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ValueError(f"workers = {workers!r} must be a positive integer")
     # A task whose worker dies is retried on another worker `retries` times, then fails.
-    with dask.config.set({"distributed.scheduler.allowed-failures": retries}):
+    # One task at a time per worker (no prefetch: runs are long) also keeps a crashing run
+    # from taking queued innocent runs down with its worker.
+    with dask.config.set({"distributed.scheduler.allowed-failures": retries,
+                          "distributed.scheduler.worker-saturation": 1.0}):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=":0")
     return Client(cluster), cluster
@@ -786,7 +791,8 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
     from distributed import as_completed
 
     from fmus.build import build_all
-    from orchestration.sweep_worker import FmuBundle, FmuFolder, RunRequest, execute_run
+    from orchestration.sweep_worker import (FmuBundle, FmuFolder, RunRequest, execute_run,
+                                            warm_up)
 
     started = time.perf_counter()
     if not isinstance(sweep, Sweep):
@@ -808,7 +814,7 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
     _write_json(json_path, record)
     line = ProgressLine(sweep.name, len(pending), len(runs) - len(pending), progress)
     executed = failed = 0
-    compute_s = 0.0
+    compute_s, warm_up_s = 0.0, None
 
     def write(spec: RunSpec, outcome: dict) -> None:
         nonlocal executed, failed
@@ -835,6 +841,10 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
                     bundle = FmuBundle.from_dir(fmu_dir)
                     client.register_plugin(bundle, name=bundle.name)
                     fmu_source = FmuFolder(digest=bundle.digest)
+                try:
+                    warm_up_s = max(client.run(warm_up, fmu_source).values())
+                except Exception as exc:  # noqa: BLE001 - the runs will report it
+                    warm_up_s = f"failed: {type(exc).__name__}: {exc}"
                 submitted = line.start = time.perf_counter()
                 futures = {client.submit(task, request, fmu_source, pure=False,
                                          retries=sweep.retries): spec
@@ -867,7 +877,8 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
     n_failed = sum(row["status"] != "ok" for row in rows)
     record.update({"status": "complete" if len(rows) == len(runs) else "incomplete",
                    "executed": executed, "resumed": len(runs) - len(pending),
-                   "failed": n_failed, "wall_time_s": wall_s, "compute_time_s": compute_s,
+                   "failed": n_failed, "wall_time_s": wall_s, "worker_warm_up_s": warm_up_s,
+                   "compute_time_s": compute_s,
                    "runs_per_minute": rate, "summary": summary,
                    "figures": [str(p.relative_to(out_dir)) for p in figures]})
     _write_json(json_path, record)

@@ -142,3 +142,19 @@ def execute_run(request: RunRequest, fmu_source) -> dict:
         outcome["error"] = f"{type(exc).__name__}: {exc}"
     outcome["wall_time_s"] = time.perf_counter() - start
     return outcome
+
+
+def warm_up(fmu_source: FmuFolder) -> float:
+    """Load every FMU once in this worker process (instantiate, free), so the one-off cost
+    of importing the FMUs' Python code (seconds for a model importing scipy) is paid before
+    the sweep is timed, on every worker at once; returns the seconds it took."""
+    from orchestration.fmi import FmuInstance
+
+    start = time.perf_counter()
+    for path in sorted(fmu_source.resolve().glob("*.fmu")):
+        instance = FmuInstance(path, "warm_up")
+        try:
+            instance.instantiate()
+        finally:
+            instance.close()
+    return time.perf_counter() - start

@@ -43,8 +43,10 @@ def scheduler():
     import dask
     from distributed import LocalCluster
 
-    # A task is failed after killing 2 workers (the default 4 would cost 4 restarts).
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+    # A task is failed after killing 2 workers (the default 4 would cost 4 restarts); as in
+    # the sweep's own cluster, a worker holds one task at a time.
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1,
+                          "distributed.scheduler.worker-saturation": 1.0}):
         cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                dashboard_address=":0")
     with cluster:
