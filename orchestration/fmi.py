@@ -25,7 +25,6 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
 from fmpy.logging import addLoggerProxy
 
 FMI2_STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
-FMI2_WARNING = 1
 FMI2_FATAL = 4
 
 

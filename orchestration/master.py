@@ -90,7 +90,6 @@ class _Layout:
 
     def __init__(self, scenario: Scenario, variables: dict, instances: dict):
         names = list(scenario.components)
-        self.names = names
         self.signals = recorded_signals(scenario, variables)
         real_signals = [s for s in self.signals
                         if self._var(variables, s).type == "Real"]
@@ -236,7 +235,7 @@ def _gauss_seidel(phases, k_start, k_stop, h, record, width, copies, extra, rec_
 
     ``record`` is the flat memoryview of the (rows, ``width``) record array, ``copies``
     copy the table into one of its rows; ``extra(row)``, when given, records the
-    Integer/Boolean signals."""
+    Integer/Boolean signals. A status above fmi2Warning (1) raises :class:`FmuFailure`."""
     isfinite = math.isfinite
     n_phases = len(phases)
     row, countdown = state
@@ -266,6 +265,8 @@ def _gauss_seidel(phases, k_start, k_stop, h, record, width, copies, extra, rec_
                 row += 1
     except FmuFailure as failure:
         failure.rows, failure.steps_done = row, k
+        if math.isnan(failure.time):  # raised while recording the sample at t_(k+1)
+            failure.time = (k + 1) * h
         raise
     state[0], state[1] = row, countdown
 
@@ -305,6 +306,8 @@ def _jacobi(phases, k_start, k_stop, h, record, width, copies, extra, rec_mult,
                 row += 1
     except FmuFailure as failure:
         failure.rows, failure.steps_done = row, k
+        if math.isnan(failure.time):  # raised while recording the sample at t_(k+1)
+            failure.time = (k + 1) * h
         raise
     state[0], state[1] = row, countdown
 
@@ -416,7 +419,7 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         extra, discrete, discrete_columns = layout.discrete_recorder(n_rows)
 
         _initialize(scenario, instances, plans)
-        _record_row(record_view, width, copies, extra, 0)
+        _record_row(record_view, width, copies, extra, 0, 0.0, 0)
         state = [1, rec_mult]
         loop = _gauss_seidel if scenario.scheme == "gauss-seidel" else _jacobi
         pending = [(_event_step(e.time, h), e) for e in scenario.events]
@@ -436,7 +439,7 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         loop_s = wall_clock.perf_counter() - loop_started
         rows = state[0]
         if n_steps % rec_mult:
-            _record_row(record_view, width, copies, extra, rows)
+            _record_row(record_view, width, copies, extra, rows, scenario.stop_time, n_steps)
             rows += 1
         steps_done = n_steps
         clean = True
@@ -530,12 +533,17 @@ def _apply_event(event, instances: dict, t: float) -> None:
                 from None
 
 
-def _record_row(record, width, copies, extra, row) -> None:
+def _record_row(record, width, copies, extra, row, t, steps_done) -> None:
+    """Record one sample outside the loop (after initialisation, at an off-grid stop)."""
     offset = row * width
     for a, b, segment in copies:
         record[offset + a:offset + b] = segment
     if extra is not None:
-        extra(row)
+        try:
+            extra(row)
+        except FmuFailure as failure:
+            failure.time, failure.rows, failure.steps_done = t, row, steps_done
+            raise
 
 
 def _failure_message(failure: FmuFailure, instances: dict, layout) -> str:
