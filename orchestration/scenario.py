@@ -443,6 +443,10 @@ def _build(data: dict, where: str, source: str | None) -> Scenario:
         if isinstance(multiple, bool) or not isinstance(multiple, int) or multiple < 1:
             raise ScenarioError(f"{cwhere}: step_multiple = {multiple!r} must be an "
                                 "integer >= 1")
+        if round(stop_time / step) % multiple:
+            raise ScenarioError(f"{cwhere}: step_multiple = {multiple}: its step "
+                                f"{multiple * step:g} s does not divide stop_time = "
+                                f"{stop_time:g} s (its last step would end after it)")
         parameters = _check_table(raw.get("parameters", {}),
                                   f"{where}: components.{name}.parameters")
         start = _check_table(raw.get("start", {}), f"{where}: components.{name}.start")

@@ -86,6 +86,8 @@ def test_experiment_errors(fmu_dir, tmp_path, experiment, message):
      "step_multiple = 0\n", "step_multiple = 0 must be an integer >= 1"),
     ("[experiment]\nstep = 0.01\nstop_time = 1\n[components.a]\nfmu = 'X'\nparams = {}\n",
      "unknown key 'params' (did you mean 'parameters'?)"),
+    ("[experiment]\nstep = 0.01\nstop_time = 1\n[components.a]\nfmu = 'X'\n"
+     "step_multiple = 3\n", "step_multiple = 3: its step 0.03 s does not divide stop_time"),
 ])
 def test_structure_errors(tmp_path, text, message):
     with pytest.raises(ScenarioError) as error:
