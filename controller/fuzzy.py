@@ -101,7 +101,11 @@ class FuzzySystem:
         -------
         list of float
         """
-        strengths = [math.exp(-0.5 * ((s - c) * k) ** 2) for c, k in self._center_scale]
+        # Called every sample: u * u, not u ** 2 (pow is three times slower).
+        strengths = []
+        for c, k in self._center_scale:
+            u = (s - c) * k
+            strengths.append(math.exp(-0.5 * u * u))
         total = sum(strengths)
         if total < _TINY:
             exponents = [0.5 * ((s - c) * k) ** 2 for c, k in self._center_scale]

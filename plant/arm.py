@@ -172,6 +172,9 @@ def potential_energy_of(q1, q2, q3, constants):
     :func:`arm_constants` (so that ``∂V/∂q`` is the gravity part of ``c``).
     """
     g1, g2, g3 = constants[6:]
+    if g3 == 0.0:
+        # No in-plane gravity (g3 = 0 only if g_plane = 0, the masses being > 0).
+        return 0.0
     q12 = q1 + q2
     return g1 * math.sin(q1) + g2 * math.sin(q12) + g3 * math.sin(q12 + q3)
 
