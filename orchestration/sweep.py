@@ -175,8 +175,8 @@ class SweepSummary:
     wall_time_s : float
         Wall time of this call, FMU build and cluster start-up included.
     runs_per_minute : float
-        ``executed`` per minute of the time from first submission to last result (after
-        the workers loaded every FMU once, see
+        Runs submitted to the cluster per minute of the time from first submission to
+        last result (after the workers loaded every FMU once, see
         :func:`orchestration.sweep_worker.warm_up`), NaN when nothing ran.
     out_dir : Path
     table : str
@@ -802,10 +802,10 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
     out_dir.mkdir(parents=True, exist_ok=True)
     runs = expand_runs(sweep)
     csv_path, json_path = out_dir / CSV_NAME, out_dir / JSON_NAME
-    handle, writer, done = _open_results(csv_path, csv_columns(sweep), resume)
-    pending = [spec for spec in runs if spec.run_id not in done]
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else out_dir / "fmus"
     fmu_paths = build_all(fmu_dir)
+    handle, writer, done = _open_results(csv_path, csv_columns(sweep), resume)
+    pending = [spec for spec in runs if spec.run_id not in done]
     record = {"sweep": resolved_sweep(sweep), "runs": len(runs), "status": "running",
               "versions": _versions(), "workers": None if scheduler else workers,
               "scheduler": scheduler,
@@ -873,7 +873,7 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
 
     figures = plot_sweep(sweep, rows, out_dir / FIGURES_DIR)
     wall_s = time.perf_counter() - started
-    rate = executed / compute_s * 60.0 if compute_s > 0 else math.nan
+    rate = len(requests) / compute_s * 60.0 if compute_s > 0 else math.nan
     n_failed = sum(row["status"] != "ok" for row in rows)
     record.update({"status": "complete" if len(rows) == len(runs) else "incomplete",
                    "executed": executed, "resumed": len(runs) - len(pending),
