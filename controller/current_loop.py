@@ -28,7 +28,9 @@ import math
 import warnings
 from typing import NamedTuple
 
-import control
+# python-control (with scipy) is imported by the functions that use it: importing it takes
+# ~1.5 s, which every process loading the SlidingController FMU paid (each sweep worker,
+# each CLI run), although only the voltage output designs a current loop.
 
 
 def _positive(name, value):
@@ -75,6 +77,8 @@ def current_loop_tf(resistance, inductance, sample_time, kp, ki, delay_samples=0
     delay_samples : int
         Transport delay d (samples), >= 0.
     """
+    import control
+
     armature = control.tf([1.0], [inductance, resistance])
     plant = control.sample_system(armature, sample_time, method="zoh")
     pi = control.tf([kp, ki * sample_time - kp], [1.0, -1.0], sample_time)
@@ -106,6 +110,8 @@ def design_current_loop(resistance, inductance, sample_time, bandwidth,
     ValueError
         Naming a non-positive parameter, or ``bandwidth`` at or above π/T.
     """
+    import control
+
     R = _positive("resistance", resistance)
     L = _positive("inductance", inductance)
     T = _positive("sample_time", sample_time)
@@ -139,6 +145,8 @@ def _gain_margin(loop, sample_time):
     integrator and misses one exactly at the Nyquist frequency (where g / (z - 1) is real
     and negative); both are handled here.
     """
+    import control
+
     gms, _pms, _sms, w_pcs, _w_gcs, _w_sms = control.stability_margins(loop, returnall=True)
     candidates = [(float(g), float(w)) for g, w in zip(gms, w_pcs) if w > 0.0]
     nyquist = complex(loop(-1.0))

@@ -18,11 +18,19 @@ model                         command -> torque                module
 behind a ratio-160 harmonic-drive-like gear).
 """
 
-from plant.actuators.base import Actuator
-from plant.actuators.dc_motor import DCMotor
-from plant.actuators.ideal import IdealActuator
-from plant.actuators.motor import RE40_HD160, MotorParameters
-from plant.actuators.torque_loop import TorqueLoopActuator
+import importlib
 
-__all__ = ["Actuator", "DCMotor", "IdealActuator", "MotorParameters", "RE40_HD160",
-           "TorqueLoopActuator"]
+# Each name is imported from its module on first use (PEP 562): the torque loop needs
+# python-control and the DC motor scipy, ~1.5-2 s of imports that an FMU using only the
+# motor constants or the ideal actuator (the paper's) would otherwise pay per process.
+_MODULE_OF = {"Actuator": "base", "DCMotor": "dc_motor", "IdealActuator": "ideal",
+              "MotorParameters": "motor", "RE40_HD160": "motor",
+              "TorqueLoopActuator": "torque_loop"}
+
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name):
+    if name not in _MODULE_OF:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{_MODULE_OF[name]}"), name)
