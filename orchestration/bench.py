@@ -346,10 +346,14 @@ def summarise(cases: dict, sweeps: dict) -> dict:
         per_fmu = {n: _stats(v)["median"] / profile["steps"] * 1e6
                    for n, v in profile["fmu_calls_s"].items()}
         derived["fmu_us_per_step"] = per_fmu
-        # The timing mode wraps each call, so its own loop is slower: the overhead is the
-        # normal run's time per step minus the time inside the FMUs' calls.
-        derived["master_overhead_us_per_step"] = (derived["paper_us_per_step"]
-                                                  - sum(per_fmu.values()))
+        # Both from the timing-mode runs: the loop's time outside the FMUs' calls. It
+        # includes the timing wrappers' own cost, so it bounds the overhead from above.
+        derived["master_overhead_us_per_step"] = (
+            _median(profile, "timed_loop_s") / profile["steps"] * 1e6
+            - sum(per_fmu.values()))
+    # What the FMI route costs on top of the cores: master, pythonfmu, ctypes.
+    derived["fmi_and_master_us_per_step"] = (derived["paper_us_per_step"]
+                                             - plain_wall / steps * 1e6)
     rate1 = sweeps.get("1", {}).get("runs_per_minute", math.nan)
     rate2 = sweeps.get("2", {}).get("runs_per_minute", math.nan)
     derived["sweep_speedup_2_over_1"] = rate2 / rate1
@@ -422,8 +426,13 @@ def format_table(report: dict) -> str:
     lines.append("")
     if "fmu_us_per_step" in derived:
         fmus = ", ".join(f"{n} {_fmt(v)}" for n, v in derived["fmu_us_per_step"].items())
-        lines.append(f"per step (us): FMU calls {fmus}; master overhead "
-                     f"{_fmt(derived['master_overhead_us_per_step'])}")
+        lines.append(f"per step, timing mode (us): inside FMU calls {fmus}; master "
+                     f"outside them {_fmt(derived['master_overhead_us_per_step'])} "
+                     "(includes the timing wrappers)")
+    lines.append(f"per step, normal runs (us): paper {_fmt(derived['paper_us_per_step'])} ="
+                 f" plain-loop cores {_fmt(derived['paper_us_per_step'] - derived['fmi_and_master_us_per_step'])}"
+                 f" + FMI route (master, ctypes, pythonfmu) "
+                 f"{_fmt(derived['fmi_and_master_us_per_step'])}")
     plain = report["cases"].get("plain", {})
     if "max_abs_q3_difference_to_master_rad" in plain:
         lines.append(f"plain loop vs master: max |q3 difference| = "
@@ -446,8 +455,9 @@ def sizes(quick: bool, long_run: float | None) -> dict:
 
 
 def bench(out_dir, fmu_dir, repeat=5, quick=False, long_run=None, sweep=True,
-          log=print) -> dict:
-    """Run every case; write ``bench.json`` in ``out_dir``; return the report."""
+          cases=None, log=print) -> dict:
+    """Run every case (or those named in ``cases``); write ``bench.json`` in ``out_dir``;
+    return the report."""
     from fmus.build import build_all
 
     out_dir = Path(out_dir)
@@ -461,7 +471,12 @@ def bench(out_dir, fmu_dir, repeat=5, quick=False, long_run=None, sweep=True,
                            "scenario": PAPER_SCENARIO},
               "cases": {}, "sweeps": {}}
     stop_of = {"memory_short": size["memory_short"], "memory_long": size["memory_long"]}
+    unknown = sorted(set(cases or ()) - set(CASE_DESCRIPTIONS))
+    if unknown:
+        raise ValueError(f"unknown bench case(s) {unknown}; known: {list(CASE_DESCRIPTIONS)}")
     for name in CASE_DESCRIPTIONS:
+        if cases is not None and name not in cases:
+            continue
         log(f"bench: {name} ...")
         memory = name in stop_of
         report["cases"][name] = _case_in_subprocess(
@@ -504,6 +519,9 @@ def add_parser(subparsers) -> None:
     parser.add_argument("--long-run", type=float, default=None, metavar="SECONDS",
                         help="simulated length of the long memory run (default 3600)")
     parser.add_argument("--no-sweep", action="store_true", help="skip the sweep cases")
+    parser.add_argument("--cases", type=lambda text: text.split(","), default=None,
+                        metavar="A,B", help="run only these cases (default: all of "
+                                            f"{', '.join(CASE_DESCRIPTIONS)})")
     parser.set_defaults(func=command)
 
 
@@ -515,7 +533,8 @@ def command(args) -> int:
         print(text, file=sys.stderr, flush=True)
 
     report = bench(args.out, args.fmu_dir, repeat=args.repeat, quick=args.quick,
-                   long_run=args.long_run, sweep=not args.no_sweep, log=log)
+                   long_run=args.long_run, sweep=not args.no_sweep, cases=args.cases,
+                   log=log)
     print(format_table(report))
     print(f"bench.json in {args.out}")
     return 0

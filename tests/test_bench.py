@@ -46,7 +46,8 @@ def test_summarise_derives_ratios_and_verdicts():
     cases = {"paper": {"walls_s": [1.0, 2.0, 3.0], "steps": 1000, "simulated_s": 24.0,
                        "peak_rss_mb": 150.0},
              "plain": {"walls_s": [0.5]}, "libcosim": {"walls_s": [4.0]},
-             "profile": {"steps": 1000, "fmu_calls_s": {"plant": [1.0], "controller": [0.5]}},
+             "profile": {"steps": 1000, "timed_loop_s": [3.0],
+                         "fmu_calls_s": {"plant": [1.0], "controller": [0.5]}},
              "memory_short": {"peak_rss_mb": 100.0, "recorded_mb": 1.0},
              "memory_long": {"peak_rss_mb": 150.0, "recorded_mb": 2.0}}
     sweeps = {"1": {"runs_per_minute": 10.0}, "2": {"runs_per_minute": 18.0}}
@@ -56,7 +57,8 @@ def test_summarise_derives_ratios_and_verdicts():
     assert derived["paper_real_time_factor"] == 12.0
     assert derived["master_over_plain"] == 4.0
     assert derived["master_over_libcosim"] == 0.5
-    assert math.isclose(derived["master_overhead_us_per_step"], 2000.0 - 1500.0)
+    assert math.isclose(derived["master_overhead_us_per_step"], 3000.0 - 1500.0)
+    assert math.isclose(derived["fmi_and_master_us_per_step"], 2000.0 - 500.0)
     assert math.isclose(derived["sweep_speedup_2_over_1"], 1.8)
     verdicts = {t["target"]: t["met"] for t in summary["targets"]}
     assert verdicts == {"paper wall <= 0.8 s (RTF >= 30)": False,
