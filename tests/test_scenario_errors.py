@@ -1,6 +1,7 @@
 """Scenario files: resolution (extends, actuator fragment, overrides) and every error,
 each naming the offending thing, raised before any FMU is instantiated."""
 
+import re
 import textwrap
 
 import pytest
@@ -236,3 +237,19 @@ def test_every_shipped_scenario_loads():
     assert names
     for name in names:
         load_scenario(name)
+
+
+def test_event_overrides_address_the_events_in_file_order(fmu_dir, tmp_path):
+    events = ("[[events]]\ntime = 0.08\nset = { 'plant.bias' = 2.0 }\n"
+              "[[events]]\ntime = 0.02\nset = { 'plant.bias' = 1.0 }")
+    path = write(tmp_path, toy_toml(fmu_dir, events=events))
+    scenario = load_scenario(path, ["events.1.time=0.03", "events.0.plant.bias=5.0"])
+    assert [(e.time, e.values["plant.bias"]) for e in scenario.events] == [(0.03, 1.0),
+                                                                           (0.08, 5.0)]
+    short = load_scenario("paper", ["experiment.stop_time=6", "events.0.time=3"])
+    assert short.events[0].time == 3.0
+    for override, message in (("events.2.time=0.05", "with i < 2"),
+                              ("events.0.plant.m=1", "sets ['plant.bias'], not 'plant.m'"),
+                              ("events.x.time=1", "expected events.<i>.time")):
+        with pytest.raises(ScenarioError, match=re.escape(message)):
+            load_scenario(path, [override])
