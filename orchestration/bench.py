@@ -1,9 +1,12 @@
 """``passive-arm bench``: how fast the co-simulation runs, measured on this machine.
 
-Every timed case runs in a fresh Python subprocess (``python -m orchestration.bench
+Every measurement runs in a fresh Python subprocess (``python -m orchestration.bench
 --case NAME``), so its peak RSS (``resource.getrusage``) is its own and no case warms the
-caches of another. Inside a case the first run is a warm-up (imports, FMU unzip and load:
-reported as ``cold_wall_s``); the ``repeat`` runs after it give the median and range.
+caches of another. A subprocess first makes a short warm-up run of its case (imports, FMU
+unzip and load: ``cold_start_s``), then one timed run. The cases are measured in rounds,
+one run of each case per round, ``repeat`` rounds: on a machine shared with other work a
+burst of load then hits every case alike instead of all runs of one. Medians and ranges
+are over the rounds; the CPU time of each run is reported next to its wall time.
 
 Cases
     ``paper``       the paper scenario (``paper_afsc``: AFSC, 24 s at 1 ms, Gauss-Seidel)
@@ -51,6 +54,11 @@ TARGET_PEAK_RSS_MB = 200.0
 RSS_GROWTH_SLACK_MB = 10.0
 JSON_NAME = "bench.json"
 
+# Simulated seconds of the warm-up run that loads everything before a timed run.
+WARM_UP_S = 0.05
+# Result keys that collect one value per round.
+PER_ROUND_KEYS = ("walls_s", "cpu_s", "timed_loop_s")
+MEMORY_CASES = ("memory_short", "memory_long")
 # (case, what it runs) in the order they are measured and printed.
 CASE_DESCRIPTIONS = {
     "paper": "paper scenario, master (AFSC, direct actuator, 2 FMUs)",
@@ -96,13 +104,13 @@ def _paper(overrides=(), stop_time=None):
     return load_scenario(PAPER_SCENARIO, [*overrides, *length_overrides(stop_time)])
 
 
-def _timed_runs(scenario, fmu_dir, repeat):
-    """Warm-up run, then ``repeat`` timed runs of our master."""
+def _timed_runs(scenario, warm_up, fmu_dir, repeat):
+    """A short warm-up run, then ``repeat`` timed runs of our master."""
     from orchestration.master import run
 
-    cold = run(scenario, fmu_dir, build=False)
+    cold = run(warm_up, fmu_dir, build=False)
     if not cold.ok:
-        raise RuntimeError(f"{scenario.name} failed: {cold.error}")
+        raise RuntimeError(f"{warm_up.name} failed: {cold.error}")
     walls, cpus = [], []
     for _ in range(repeat):
         cpu = time.process_time()
@@ -116,8 +124,9 @@ def _timed_runs(scenario, fmu_dir, repeat):
 
 def case_master(fmu_dir, repeat, stop_time, overrides=()):
     scenario = _paper(overrides, stop_time)
-    cold, result, walls, cpus = _timed_runs(scenario, fmu_dir, repeat)
-    return {"walls_s": walls, "cpu_s": cpus, "cold_wall_s": cold.wall_time_s,
+    cold, result, walls, cpus = _timed_runs(scenario, _paper(overrides, WARM_UP_S), fmu_dir,
+                                            repeat)
+    return {"walls_s": walls, "cpu_s": cpus, "cold_start_s": cold.wall_time_s,
             "simulated_s": scenario.stop_time, "steps": scenario.n_steps,
             "components": list(scenario.components), "scheme": scenario.scheme,
             "actuator": scenario.actuator, "status": result.status}
@@ -128,7 +137,7 @@ def case_profile(fmu_dir, repeat, stop_time):
     from orchestration.master import run
 
     scenario = _paper((), stop_time)
-    run(scenario, fmu_dir, build=False)
+    run(_paper((), WARM_UP_S), fmu_dir, build=False)
     loops, calls = [], {}
     for _ in range(repeat):
         timed = run(scenario, fmu_dir, build=False, profile=True)
@@ -202,7 +211,7 @@ def case_plain(fmu_dir, repeat, stop_time):
     from orchestration.master import run
 
     scenario = _paper((), stop_time)
-    plain_loop(scenario)
+    plain_loop(_paper((), WARM_UP_S))
     walls, cpus = [], []
     for _ in range(repeat):
         cpu = time.process_time()
@@ -230,24 +239,23 @@ def case_libcosim(fmu_dir, repeat, stop_time):
     record = recorded_signals(scenario, variables)
     with tempfile.TemporaryDirectory(prefix="passive_arm_bench_") as scratch:
         ssp = export_ssp(scenario, build_all(fmu_dir), Path(scratch) / "paper.ssp")
+        started = time.perf_counter()
+        run_libcosim(ssp, WARM_UP_S, scenario.step, record)
+        cold = time.perf_counter() - started
         walls, cpus = [], []
-        for i in range(repeat + 1):
+        for _ in range(repeat):
             started, cpu = time.perf_counter(), time.process_time()
             run_libcosim(ssp, scenario.stop_time, scenario.step, record)
-            wall = time.perf_counter() - started
-            if i == 0:
-                cold = wall
-            else:
-                walls.append(wall)
-                cpus.append(time.process_time() - cpu)
-    return {"walls_s": walls, "cpu_s": cpus, "cold_wall_s": cold, "simulated_s": scenario.stop_time,
+            walls.append(time.perf_counter() - started)
+            cpus.append(time.process_time() - cpu)
+    return {"walls_s": walls, "cpu_s": cpus, "cold_start_s": cold, "simulated_s": scenario.stop_time,
             "steps": scenario.n_steps, "recorded": len(record)}
 
 
 def case_memory(fmu_dir, stop_time, record_interval):
     from orchestration.master import run
 
-    run(_paper((), 0.01), fmu_dir, build=False)  # imports and FMU loading
+    run(_paper((), WARM_UP_S), fmu_dir, build=False)  # imports and FMU loading
     scenario = _paper([f"experiment.record_interval={record_interval!r}"], stop_time)
     result = run(scenario, fmu_dir, build=False)
     record_mb = sum(v.nbytes for v in result.signals.values()) / 2**20
@@ -399,12 +407,11 @@ def format_table(report: dict) -> str:
         case = report["cases"].get(name)
         if case is None:
             continue
-        if "error" in case or "skipped" in case:
-            lines.append(f"{description:58s} {case.get('error') or case.get('skipped')}")
-            continue
         key = "timed_loop_s" if name == "profile" else "walls_s"
         stats = _stats(case.get(key, []))
         if stats is None:
+            lines.append(f"{description:58s} "
+                         f"{case.get('error') or case.get('skipped') or 'no data'}")
             continue
         steps, simulated = case.get("steps"), case.get("simulated_s")
         per_step = stats["median"] / steps * 1e6 if steps else None
@@ -414,6 +421,8 @@ def format_table(report: dict) -> str:
                      f"{_fmt(per_step):>8s} {_fmt(rtf):>6s} "
                      f"{_fmt(case.get('peak_rss_mb'), digits=4):>7s} "
                      f"{_fmt(_median(case, 'cpu_s')):>7s}")
+        if "error" in case:
+            lines.append(f"    (a round failed: {case['error']})")
     for workers, sweep in report["sweeps"].items():
         if "error" in sweep:
             lines.append(f"sweep, {workers} worker(s): {sweep['error']}")
@@ -451,7 +460,27 @@ def sizes(quick: bool, long_run: float | None) -> dict:
         return {"stop_time": 0.2, "memory_short": 0.2, "memory_long": long_run or 1.0,
                 "record_interval": 0.1, "sweep_runs": 2, "sweep_stop_time": 0.2}
     return {"stop_time": None, "memory_short": 60.0, "memory_long": long_run or 3600.0,
-            "record_interval": 0.1, "sweep_runs": 6, "sweep_stop_time": None}
+            "record_interval": 0.1, "sweep_runs": 8, "sweep_stop_time": None}
+
+
+def merge_round(cases: dict, name: str, result: dict) -> None:
+    """Add one round's result of a case to ``cases[name]``: per-round values appended,
+    peak RSS the largest, errors kept (the other rounds still count)."""
+    merged = cases.setdefault(name, {})
+    if "error" in result or "skipped" in result:
+        key = "error" if "error" in result else "skipped"
+        merged.setdefault(key, result[key])
+        return
+    for key, value in result.items():
+        if key in PER_ROUND_KEYS:
+            merged.setdefault(key, []).extend(value)
+        elif key == "fmu_calls_s":
+            for fmu, seconds in value.items():
+                merged.setdefault(key, {}).setdefault(fmu, []).extend(seconds)
+        elif key == "peak_rss_mb":
+            merged[key] = max(merged.get(key, 0.0), value)
+        else:
+            merged.setdefault(key, value)
 
 
 def bench(out_dir, fmu_dir, repeat=5, quick=False, long_run=None, sweep=True,
@@ -474,14 +503,17 @@ def bench(out_dir, fmu_dir, repeat=5, quick=False, long_run=None, sweep=True,
     unknown = sorted(set(cases or ()) - set(CASE_DESCRIPTIONS))
     if unknown:
         raise ValueError(f"unknown bench case(s) {unknown}; known: {list(CASE_DESCRIPTIONS)}")
-    for name in CASE_DESCRIPTIONS:
-        if cases is not None and name not in cases:
-            continue
-        log(f"bench: {name} ...")
-        memory = name in stop_of
-        report["cases"][name] = _case_in_subprocess(
-            name, fmu_dir, repeat, stop_of.get(name, stop),
-            size["record_interval"] if memory else None)
+    chosen = [n for n in CASE_DESCRIPTIONS if cases is None or n in cases]
+    timed = [n for n in chosen if n not in MEMORY_CASES]
+    for round_number in range(1, repeat + 1):
+        log(f"bench: round {round_number}/{repeat}: {', '.join(timed)} ...")
+        for name in timed:
+            merge_round(report["cases"], name,
+                        _case_in_subprocess(name, fmu_dir, 1, stop))
+    for name in (n for n in chosen if n in MEMORY_CASES):
+        log(f"bench: {name} ({stop_of[name]:g} s simulated) ...")
+        report["cases"][name] = _case_in_subprocess(name, fmu_dir, 1, stop_of[name],
+                                                    size["record_interval"])
     if sweep:
         sweep_stop = size["sweep_stop_time"]
         for workers in (1, 2):
