@@ -170,10 +170,11 @@ class CoreSlave(Fmi2Slave):
         raise NotImplementedError
 
     def core_state(self) -> dict[str, Any]:
-        return {}
+        """The core's hidden state; every core of this project has ``get_state()``."""
+        return self.core.get_state()
 
     def restore_core_state(self, state: dict[str, Any]) -> None:
-        pass
+        self.core.set_state(state)
 
     # -- helpers for the hooks -----------------------------------------------------------
     def values(self, causality: str) -> dict[str, float | int]:
@@ -335,3 +336,29 @@ class CoreSlave(Fmi2Slave):
             if var is not None and var.unit is not None:
                 scalar.find("Real").set("unit", var.unit)
         return root
+
+
+class ActuatorSlave(CoreSlave):
+    """Base of the actuator FMUs, which share one interface so a scenario swaps them by name.
+
+    Inputs ``command`` (N·m or V), ``omega`` (rad/s), ``q`` (rad); outputs ``tau`` (N·m),
+    ``current`` (A), ``voltage`` (V), ``power`` (W). Subclasses declare those variables
+    (their units and descriptions differ) and implement :meth:`make_actuator`; the core
+    has ``initialize``/``step(t, dt, command, omega, q)`` and the four output attributes.
+    """
+
+    def make_actuator(self):
+        raise NotImplementedError
+
+    def create_core(self):
+        self.core = self.make_actuator()
+        self.core.initialize(self.command, self.omega, self.q)
+
+    def step_core(self, t, dt):
+        self.core.step(t, dt, self.command, self.omega, self.q)
+        self.update_outputs()
+
+    def update_outputs(self):
+        core = self.core
+        self.tau, self.current = core.tau, core.current
+        self.voltage, self.power = core.voltage, core.power

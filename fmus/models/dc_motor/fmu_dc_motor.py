@@ -4,14 +4,14 @@ from dataclasses import fields
 
 from pythonfmu import DefaultExperiment
 
-from fmus.framework import CoreSlave, input, output, parameter
+from fmus.framework import ActuatorSlave, input, output, parameter
 from plant.actuators import RE40_HD160, DCMotor as Core, MotorParameters
 from plant.actuators.motor import MOTOR_PARAMETER_INFO
 
 MOTOR_NAMES = tuple(f.name for f in fields(MotorParameters))
 
 
-class DCMotor(CoreSlave):
+class DCMotor(ActuatorSlave):
     description = ("Voltage-driven permanent-magnet DC motor (48 V, 150 W class) with a "
                    "current-limiting drive and a compliant ratio-160 gear on joint 1")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.1, step_size=0.0005)
@@ -28,23 +28,6 @@ class DCMotor(CoreSlave):
         output("power", "W", "mean electrical power over the last step"),
     )
 
-    def create_core(self):
+    def make_actuator(self):
         motor = MotorParameters(**{name: getattr(self, name) for name in MOTOR_NAMES})
-        self.core = Core(motor, max_substep=self.max_substep)
-        self.core.initialize(self.command, self.omega, self.q)
-
-    def step_core(self, t, dt):
-        self.core.step(t, dt, self.command, self.omega, self.q)
-        self.update_outputs()
-
-    def update_outputs(self):
-        self.tau = self.core.tau
-        self.current = self.core.current
-        self.voltage = self.core.voltage
-        self.power = self.core.power
-
-    def core_state(self):
-        return self.core.get_state()
-
-    def restore_core_state(self, state):
-        self.core.set_state(state)
+        return Core(motor, max_substep=self.max_substep)

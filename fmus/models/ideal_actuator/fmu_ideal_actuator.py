@@ -2,7 +2,7 @@
 
 from pythonfmu import DefaultExperiment
 
-from fmus.framework import CoreSlave, input, output, parameter
+from fmus.framework import ActuatorSlave, input, output, parameter
 from plant.actuators import IdealActuator as IdealActuatorCore
 
 ACTUATOR_INPUTS = (
@@ -18,7 +18,7 @@ ACTUATOR_OUTPUTS = (
 )
 
 
-class IdealActuator(CoreSlave):
+class IdealActuator(ActuatorSlave):
     description = "Ideal joint-1 torque source: tau = command saturated at +-tau_max"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.01, step_size=0.001)
     variables = (
@@ -27,22 +27,5 @@ class IdealActuator(CoreSlave):
         *ACTUATOR_OUTPUTS,
     )
 
-    def create_core(self):
-        self.core = IdealActuatorCore(tau_max=self.tau_max)
-        self.core.initialize(self.command, self.omega, self.q)
-
-    def step_core(self, t, dt):
-        self.core.step(t, dt, self.command, self.omega, self.q)
-        self.update_outputs()
-
-    def update_outputs(self):
-        self.tau = self.core.tau
-        self.current = self.core.current
-        self.voltage = self.core.voltage
-        self.power = self.core.power
-
-    def core_state(self):
-        return self.core.get_state()
-
-    def restore_core_state(self, state):
-        self.core.set_state(state)
+    def make_actuator(self):
+        return IdealActuatorCore(tau_max=self.tau_max)

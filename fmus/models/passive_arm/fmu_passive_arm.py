@@ -118,9 +118,3 @@ class PassiveArm(CoreSlave):
         self.brake3_torque = core.brake3_torque
         self.x_tip, self.y_tip = core.tip
         self.energy = core.energy
-
-    def core_state(self):
-        return self.core.get_state()
-
-    def restore_core_state(self, state):
-        self.core.set_state(state)

@@ -96,13 +96,6 @@ class SlidingController(CoreSlave):
                "(torque held, adaptation frozen)", start=0, integer=True),
     )
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.start_time = 0.0
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self.start_time = start_time
-
     def _law_name(self):
         if self.law not in range(len(LAW_NAMES)):
             raise ValueError(f"{self.modelName}: parameter law = {self.law!r} is unknown "

@@ -4,7 +4,7 @@ import math
 
 from pythonfmu import DefaultExperiment
 
-from fmus.framework import CoreSlave, input, output, parameter
+from fmus.framework import ActuatorSlave, input, output, parameter
 from plant.actuators import RE40_HD160, MotorParameters, TorqueLoopActuator as Core
 from plant.actuators.motor import MOTOR_PARAMETER_INFO
 
@@ -12,7 +12,7 @@ MOTOR_NAMES = ("resistance", "inductance", "torque_constant", "back_emf_constant
                "gear_ratio", "gear_efficiency")
 
 
-class TorqueLoopActuator(CoreSlave):
+class TorqueLoopActuator(ActuatorSlave):
     description = ("Current-controlled joint-1 drive: torque follows the command through "
                    "wn^2/(s^2 + 2 zeta wn s + wn^2), exact ZOH discretisation, saturation")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=0.1, step_size=0.001)
@@ -32,23 +32,6 @@ class TorqueLoopActuator(CoreSlave):
         output("power", "W", "electrical power voltage * current"),
     )
 
-    def create_core(self):
+    def make_actuator(self):
         motor = MotorParameters(**{name: getattr(self, name) for name in MOTOR_NAMES})
-        self.core = Core(self.natural_frequency, self.damping_ratio, self.tau_max, motor)
-        self.core.initialize(self.command, self.omega, self.q)
-
-    def step_core(self, t, dt):
-        self.core.step(t, dt, self.command, self.omega, self.q)
-        self.update_outputs()
-
-    def update_outputs(self):
-        self.tau = self.core.tau
-        self.current = self.core.current
-        self.voltage = self.core.voltage
-        self.power = self.core.power
-
-    def core_state(self):
-        return self.core.get_state()
-
-    def restore_core_state(self, state):
-        self.core.set_state(state)
+        return Core(self.natural_frequency, self.damping_ratio, self.tau_max, motor)
