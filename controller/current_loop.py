@@ -29,8 +29,8 @@ import warnings
 from typing import NamedTuple
 
 # python-control (with scipy) is imported by the functions that use it: importing it takes
-# ~1.5 s, which every process loading the SlidingController FMU paid (each sweep worker,
-# each CLI run), although only the voltage output designs a current loop.
+# ~1.5 s, which every process using the controller paid, although only the voltage output
+# designs a current loop.
 
 
 def _positive(name, value):
@@ -276,7 +276,7 @@ class VoltageOutputStage:
     def step(self, dt, tau_demand, current, omega):
         """One sample: the voltage (V) held over ``dt`` for a torque demand (N·m), the
         measured current (A) and joint speed (rad/s)."""
-        # Hosts that pass t_{k+1} - t_k vary dt in its last bits; redesign only when the
+        # Callers that pass t_{k+1} - t_k vary dt in its last bits; redesign only when the
         # sample period really changes.
         if self.design is None or not math.isclose(self.design.sample_time, dt, rel_tol=1e-9):
             self.design = self.design_for(dt)

@@ -1,6 +1,6 @@
 """The digital sliding controller: one sample every call, output held until the next.
 
-:class:`SlidingController` is what the SlidingController FMU wraps. Each call of
+Each call of
 :meth:`SlidingController.step` samples the measured joint angles and speeds at ``t``,
 chooses the controlled joint and its reference (a fixed joint tracking a sinusoid, or the
 point-to-point supervisor), evaluates the nominal reduced model, runs the sliding law and
@@ -124,7 +124,7 @@ class SlidingController:
                         ref_amplitude=0.5, ref_frequency=1.0, ref_offset=0.0,
                         targets=(0.0, 0.0, 0.0), supervisor_options=None,
                         min_coupling=None, output_stage=None):
-        """Build the controller from flat parameters (the FMU's parameter names).
+        """Build the controller from flat, named parameters.
 
         Parameters
         ----------

@@ -21,8 +21,8 @@ behind a ratio-160 harmonic-drive-like gear).
 import importlib
 
 # Each name is imported from its module on first use (PEP 562): the torque loop needs
-# python-control and the DC motor scipy, ~1.5-2 s of imports that an FMU using only the
-# motor constants or the ideal actuator (the paper's) would otherwise pay per process.
+# python-control and the DC motor scipy, ~1.5-2 s of imports that a process using only the
+# motor constants or the ideal actuator (the paper's) would otherwise pay.
 _MODULE_OF = {"Actuator": "base", "DCMotor": "dc_motor", "IdealActuator": "ideal",
               "MotorParameters": "motor", "RE40_HD160": "motor",
               "TorqueLoopActuator": "torque_loop"}

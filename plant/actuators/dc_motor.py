@@ -108,8 +108,8 @@ class DCMotor(Actuator):
     def _substeps(self, dt):
         """Substep count and length, and the flattened (Ad, Bd, Gx[0], Gu[0]) in contact
         and out of contact, for a step ``dt``."""
-        # Hosts that pass t_{k+1} - t_k (libcosim, fmpy's simulate_fmu) vary dt in its last
-        # bits; one cache entry per step length, not per rounding of it.
+        # Callers that pass t_{k+1} - t_k vary dt in its last bits; one cache entry per step
+        # length, not per rounding of it.
         key = round(dt, 12)
         cached = self._substeps_cache.get(key)
         if cached is None:

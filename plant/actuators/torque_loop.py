@@ -64,7 +64,7 @@ class TorqueLoopActuator(Actuator):
         return control.sample_system(self.loop_ss, dt, method="zoh")
 
     def _matrices(self, dt):
-        # Hosts that pass t_{k+1} - t_k vary dt in its last bits: one entry per step length.
+        # Callers that pass t_{k+1} - t_k vary dt in its last bits: one entry per step length.
         key = round(dt, 12)
         cached = self._discrete.get(key)
         if cached is None:
