@@ -28,12 +28,12 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import read_model_description
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from controller.current_loop import design_current_loop
 from orchestration.metrics import (HF_CUTOFF_HZ, compute_metrics, high_frequency_share,
                                    total_variation, write_metrics)
+from orchestration.plots import save_figure
 from orchestration.report import CHATTER_HF_SHARE_MAX, after_last_event, fmt
 
 DEFAULT_OUT = Path("passive-arm-out/actuators")
@@ -53,7 +53,6 @@ VARIANTS = (
 ZOOM_S = 0.25
 """Length of the zoomed figures (s), short enough to see single controller samples."""
 FIGSIZE_IN = (8.0, 7.5)
-DPI = 110
 # Nominal motor constants the controller's current loop is designed from.
 LOOP_PARAMETERS = ("motor_resistance", "motor_inductance", "current_loop_bandwidth")
 
@@ -153,14 +152,6 @@ def current_loop_analysis(scenario: dict, fmu_dir: Path):
                                params["current_loop_bandwidth"])
 
 
-def _save(fig: Figure, path: Path) -> Path:
-    FigureCanvasAgg(fig)
-    partial = path.with_name(f".{path.name}.partial")
-    fig.savefig(partial, format="png", dpi=DPI)
-    partial.replace(path)
-    return path
-
-
 def write_comparison_figure(runs: list[ActuatorRun], path: Path, window=None) -> Path:
     """Tracking error, applied torque, current and voltage of one controller's runs,
     one line per actuator; ``window`` = (start, end) s zooms in."""
@@ -186,7 +177,7 @@ def write_comparison_figure(runs: list[ActuatorRun], path: Path, window=None) ->
     axes[-1].set_xlabel("time (s)")
     span = "" if window is None else f", {window[0]:g}-{window[1]:g} s"
     axes[0].set_title(f"{runs[0].controller} with each actuator{span}", fontsize=10)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def run_one(controller: str, scenario_name: str, actuator: str, out_dir: Path,

@@ -34,7 +34,8 @@ def _get(result, name, default=None):
     return getattr(result, name, default)
 
 
-def _save(fig: Figure, path: Path) -> Path:
+def save_figure(fig: Figure, path: Path) -> Path:
+    """Render a figure to PNG, written whole (temporary name, then renamed)."""
     FigureCanvasAgg(fig)
     partial = path.with_name(f".{path.name}.partial")
     fig.savefig(partial, format="png", dpi=DPI)
@@ -110,7 +111,7 @@ def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
         _mark_events(ax, events)
         if len(curves) > 1:
             ax.legend(fontsize=8, loc="best")
-        written.append(_save(fig, out_dir / fname))
+        written.append(save_figure(fig, out_dir / fname))
 
     q_name = f"plant.q{joint}"
     params = ((scenario or {}).get("components", {}).get("controller", {})
@@ -126,7 +127,7 @@ def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
         if "controller.q_ref" in sig:
             ax.plot(t, sig["controller.q_ref"], "k--", linewidth=0.7, label="q_ref")
         ax.legend(fontsize=8, loc="best")
-        written.append(_save(fig, out_dir / "tracking.png"))
+        written.append(save_figure(fig, out_dir / "tracking.png"))
     elif _has(sig, q_name, "controller.q_ref"):
         single("tracking.png", f"Tracking of joint {joint}", "angle (rad)",
                [(q_name, f"q{joint}", "-"), ("controller.q_ref", "q_ref", "--")])
@@ -211,7 +212,7 @@ def write_overlays(results: dict, out_dir, prefix: str = "overlay_") -> list[Pat
         if window is None:
             _mark_events(ax, events)
         ax.legend(fontsize=8, loc="best")
-        written.append(_save(fig, out_dir / f"{prefix}{fname}"))
+        written.append(save_figure(fig, out_dir / f"{prefix}{fname}"))
 
     overlay("tracking.png", f"Tracking of joint {joint}", "angle (rad)", f"plant.q{joint}",
             reference="controller.q_ref")

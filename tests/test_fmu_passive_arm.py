@@ -1,17 +1,15 @@
 """The PassiveArm FMU: interface, default experiment, validation, state, error text."""
 
-import gc
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
+from fmu_instance import Instance as FmuInstance
 from fmus.build import ModelSource, build_fmu
-from orchestration.fmi import FmuLogger
 from plant.arm import ArmParameters
 from plant.simulator import PassiveArmSimulator
 
@@ -38,39 +36,8 @@ def unzipped(fmu):
     return extract(str(fmu))
 
 
-class Instance:
-    """One instance with logging on, and name-based access."""
-
-    def __init__(self, fmu, unzipped, name="arm"):
-        md = read_model_description(str(fmu))
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.logger = FmuLogger()
-        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
-                               modelIdentifier=md.coSimulation.modelIdentifier,
-                               instanceName=name)
-        self.slave.instantiate(loggingOn=True, callbacks=self.logger.callbacks)
-
-    def start(self, reals=None, integers=None):
-        self.slave.setupExperiment(startTime=0.0)
-        self.slave.enterInitializationMode()
-        self.set(reals or {}, integers)
-        self.slave.exitInitializationMode()
-
-    def set(self, reals, integers=None):
-        if reals:
-            self.slave.setReal([self.vr[n] for n in reals], list(reals.values()))
-        if integers:
-            self.slave.setInteger([self.vr[n] for n in integers], list(integers.values()))
-
-    def outputs(self):
-        return self.slave.getReal([self.vr[n] for n in OUT_NAMES])
-
-    def free(self):
-        self.slave.terminate()
-        # An exception inside the FMU leaves reference cycles through the model's Python
-        # objects; collect them while the FMU's library is still loaded.
-        gc.collect()
-        self.slave.freeInstance()
+def arm_instance(fmu, unzipped, name="arm"):
+    return FmuInstance(fmu, unzipped, OUT_NAMES, name=name)
 
 
 def test_variables_are_the_conventions(fmu):
@@ -116,7 +83,7 @@ def test_default_experiment_is_the_core_and_does_work(fmu):
 def test_fmu_state_round_trip_includes_hidden_state(fmu, unzipped):
     """Finite brakes (stick-slip), random and sinusoidal disturbances, uncertainty: the
     continuation after setFMUstate (and after a serialize round trip) is identical."""
-    inst = Instance(fmu, unzipped)
+    inst = arm_instance(fmu, unzipped)
     inst.start({"inclination": math.pi / 2, "brake2_capacity": 30.0, "brake3_capacity": 8.0,
                 "f_uncertainty": 0.9, "b_uncertainty": 0.2, "disturbance_std": 0.3,
                 "friction_viscous": 0.02, "hf_disturbance_amplitude": 0.2,
@@ -152,7 +119,7 @@ def test_fmu_state_round_trip_includes_hidden_state(fmu, unzipped):
 
 
 def test_outputs_at_initialisation(fmu, unzipped):
-    inst = Instance(fmu, unzipped)
+    inst = arm_instance(fmu, unzipped)
     inst.start({"q3_0": 0.5, "qd3_0": 0.2})
     init = dict(zip(OUT_NAMES, inst.outputs()))
     assert init["q3"] == 0.5 and init["qd3"] == 0.2
@@ -175,7 +142,7 @@ def test_outputs_at_initialisation(fmu, unzipped):
 ])
 def test_bad_input_gives_an_fmi_error_naming_the_variable(fmu, unzipped, reals, integers,
                                                           when, name):
-    inst = Instance(fmu, unzipped, name="bad")
+    inst = arm_instance(fmu, unzipped, name="bad")
     inst.slave.setupExperiment(startTime=0.0)
     inst.slave.enterInitializationMode()
     with pytest.raises(Exception, match="status [34]"):

@@ -5,12 +5,11 @@ from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 from controller.digital import SlidingController as Core
+from fmu_instance import Instance as FmuInstance
 from fmus.build import ModelSource, build_fmu
-from orchestration.fmi import FmuLogger
 
 MODEL = ModelSource(Path(__file__).parents[1] / "fmus" / "models" / "sliding_controller")
 PARAMETERS = {"law", "mode", "lambda_s", "K", "phi", "gamma", "k_robust", "tau_max", "l1",
@@ -39,37 +38,8 @@ def unzipped(fmu):
     return extract(str(fmu))
 
 
-class Instance:
-    """One instance with logging on, and name-based access."""
-
-    def __init__(self, fmu, unzipped, name="ctrl"):
-        md = read_model_description(str(fmu))
-        self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.logger = FmuLogger()
-        self.slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
-                               modelIdentifier=md.coSimulation.modelIdentifier,
-                               instanceName=name)
-        self.slave.instantiate(loggingOn=True, callbacks=self.logger.callbacks)
-
-    def start(self, reals=None, integers=None):
-        self.slave.setupExperiment(startTime=0.0)
-        self.slave.enterInitializationMode()
-        self.set(reals or {}, integers or {})
-        self.slave.exitInitializationMode()
-
-    def set(self, reals, integers=None):
-        if reals:
-            self.slave.setReal([self.vr[n] for n in reals], list(reals.values()))
-        if integers:
-            self.slave.setInteger([self.vr[n] for n in integers], list(integers.values()))
-
-    def outputs(self):
-        values = self.slave.getReal([self.vr[n] for n in OUT_NAMES])
-        return values + self.slave.getInteger([self.vr["singular"]])
-
-    def free(self):
-        self.slave.terminate()
-        self.slave.freeInstance()
+def controller_instance(fmu, unzipped, name="ctrl"):
+    return FmuInstance(fmu, unzipped, OUT_NAMES, ["singular"], name=name)
 
 
 def _measurement(k):
@@ -95,7 +65,7 @@ def test_validates_without_problems(fmu):
 
 
 def test_fmpy_steps_it_like_the_core(fmu, unzipped):
-    inst = Instance(fmu, unzipped)
+    inst = controller_instance(fmu, unzipped)
     inst.start({"gamma": 3.0})
     core = Core.from_parameters(law="afsc", mode=3, gamma=3.0)
     for k in range(200):
@@ -109,7 +79,7 @@ def test_fmpy_steps_it_like_the_core(fmu, unzipped):
 
 
 def test_outputs_at_initialisation_are_the_first_sample(fmu, unzipped):
-    inst = Instance(fmu, unzipped)
+    inst = controller_instance(fmu, unzipped)
     inst.start()
     init = inst.outputs()
     inst.slave.doStep(0.0, DT)  # inputs unchanged: the same sample, now committed
@@ -119,7 +89,7 @@ def test_outputs_at_initialisation_are_the_first_sample(fmu, unzipped):
 
 
 def test_fmu_state_round_trips_theta_and_supervisor(fmu, unzipped):
-    inst = Instance(fmu, unzipped)
+    inst = controller_instance(fmu, unzipped)
     inst.start({"gamma": 5.0}, {"mode": 0})
     for k in range(100):
         inst.set(_measurement(k))
@@ -156,7 +126,7 @@ def test_fmu_state_round_trips_theta_and_supervisor(fmu, unzipped):
 ])
 def test_bad_input_gives_an_fmi_error_naming_the_variable(fmu, unzipped, reals, integers,
                                                           when, name):
-    inst = Instance(fmu, unzipped, name="bad")
+    inst = controller_instance(fmu, unzipped, name="bad")
     inst.slave.setupExperiment(startTime=0.0)
     inst.slave.enterInitializationMode()
     with pytest.raises(Exception, match="status 4"):
