@@ -13,6 +13,7 @@ import hashlib
 import itertools
 import shutil
 import weakref
+import zipfile
 from ctypes import byref
 from functools import lru_cache
 from pathlib import Path
@@ -106,9 +107,16 @@ def _extracted(sha256: str, path: str) -> str:
     return folder
 
 
+class FmuFileError(ValueError):
+    """An FMU file that cannot be read: not a zip archive, or no readable model description."""
+
+
 @lru_cache(maxsize=None)
 def _model_description(sha256: str, path: str):
-    return read_model_description(path, validate=False)
+    try:
+        return read_model_description(path, validate=False)
+    except (zipfile.BadZipFile, KeyError, SyntaxError, ValueError) as exc:
+        raise FmuFileError(f"FMU {path} cannot be read: {exc}") from exc
 
 
 def model_description(path):
