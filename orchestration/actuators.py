@@ -379,7 +379,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                           "comparison report.md", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help=f"output folder (default {DEFAULT_OUT})")
-    parser.add_argument("--fmus", type=Path, default=DEFAULT_FMU_DIR,
+    parser.add_argument("--fmu-dir", "--fmus", dest="fmu_dir", type=Path,
+                        default=DEFAULT_FMU_DIR,
                         help=f"FMU build folder (default {DEFAULT_FMU_DIR})")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help="override applied to every scenario")
@@ -395,7 +396,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def main(args: argparse.Namespace) -> int:
     """Entry point of ``passive-arm actuators``; 0 when the report was written."""
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
-    run_actuators(args.out, args.fmus, args.overrides, stop_time=args.stop_time,
+    run_actuators(args.out, args.fmu_dir, args.overrides, stop_time=args.stop_time,
                   progress=not args.quiet, log=log,
                   variants=VARIANTS if args.variants else ())
     return 0
