@@ -356,13 +356,34 @@ def actuator_names() -> list[str]:
     return sorted(p.stem for p in ACTUATOR_DIR.glob("*.toml"))
 
 
-def _merge_actuator(data: dict, name, where: str) -> list[tuple[str, object]]:
-    """Merge the fragment ``name`` into ``data``; returns its overrides."""
+def actuator_fragment(name: str, where: str) -> Path:
+    """The fragment file an ``actuator`` value names.
+
+    A shipped fragment's name (``dc_motor``), the model identifier of the actuator FMU a
+    shipped fragment uses (``DCMotor``), or the path of a user's own fragment file
+    (``my_motor.toml``: relative to the scenario file's folder, else to the current folder).
+    """
     if not isinstance(name, str) or not name:
         raise ScenarioError(f"{where}: actuator = {name!r} must be a fragment name")
+    if name.endswith(".toml"):
+        for path in (Path(where).parent / name, Path(name)):
+            if path.is_file():
+                return path
+        raise ScenarioError(f"{where}: actuator fragment file {name!r} not found")
     path = ACTUATOR_DIR / f"{name}.toml"
-    if not path.is_file():
-        raise ScenarioError(f"{where}: unknown actuator {name!r}; known: {actuator_names()}")
+    if path.is_file():
+        return path
+    for candidate in sorted(ACTUATOR_DIR.glob("*.toml")):
+        fmu = read_toml(candidate).get("components", {}).get("actuator", {}).get("fmu")
+        if fmu == name:
+            return candidate
+    raise ScenarioError(f"{where}: unknown actuator {name!r}; known: {actuator_names()}, "
+                        "their FMUs' model identifiers, or a fragment file path (*.toml)")
+
+
+def _merge_actuator(data: dict, name, where: str) -> list[tuple[str, object]]:
+    """Merge the fragment ``name`` into ``data``; returns its overrides."""
+    path = actuator_fragment(name, where)
     fragment = read_toml(path)
     _check_keys(fragment, FRAGMENT_KEYS, str(path))
     # The scenario's own settings win over the fragment's defaults.
