@@ -57,7 +57,13 @@ EVENT_TIME_TOL = 1e-9
 # Progress updates per run.
 PROGRESS_CHUNKS = 200
 
-_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+# The loop calls fmi2SetReal/GetReal/DoStep through prototypes taking plain addresses (int):
+# ctypes passes an int as a void* faster than it type-checks a pointer or array object
+# (about 0.4 us a call, 6 calls a step in the paper scenario).
+_VALUES_CALL = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
+                                ctypes.c_size_t, ctypes.c_void_p)
+_STEP_CALL = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double,
+                              ctypes.c_double, ctypes.c_int)
 
 
 class FmuFailure(Exception):
@@ -76,12 +82,18 @@ class FmuFailure(Exception):
         self.steps_done = None
 
 
-def _pointer(array: np.ndarray, offset: int = 0):
-    return ctypes.cast(array.ctypes.data + 8 * offset, _DOUBLE_P)
+def _address(array: np.ndarray, offset: int = 0) -> int:
+    """Address of ``array[offset]`` (a float64 array)."""
+    return array.ctypes.data + 8 * offset
 
 
 def _value_refs(refs) -> ctypes.Array:
     return (ctypes.c_uint * len(refs))(*refs)
+
+
+def _by_address(function, prototype):
+    """The raw ctypes ``function`` called through ``prototype``."""
+    return prototype(ctypes.cast(function, ctypes.c_void_p).value)
 
 
 class _Layout:
@@ -145,27 +157,33 @@ class _Layout:
         instance = self.instances[name]
         refs = [self.variables[name][v].valueReference for v in self.reads[name]]
         n_out = len(refs)
-        out_ptr = _pointer(self.table, self.offsets[name])
+        out_ptr = _address(self.table, self.offsets[name])
         table_view = memoryview(self.table)
         out_view = table_view[self.offsets[name]:self.offsets[name] + n_out]
         inputs = self.feeds[name]
         gathers = ()
         if name in self.direct:
             ordered, position = self.direct[name]
-            in_ptr = _pointer(self.table, self.offsets[ordered[0].source] + position)
+            in_ptr = _address(self.table, self.offsets[ordered[0].source] + position)
             inputs = ordered
             buffer = None
         else:
             buffer = np.zeros(max(len(inputs), 1))
-            in_ptr = _pointer(buffer)
+            in_ptr = _address(buffer)
             buffer_view = memoryview(buffer)
             gathers = tuple((buffer_view, j, table_view, self.slot(c.source, c.source_variable))
                             for j, c in enumerate(inputs))
-        in_refs = [self.variables[name][c.target_variable].valueReference for c in inputs]
-        plan = (name, instance.component, instance.set_real, _value_refs(in_refs),
-                len(in_refs), in_ptr, gathers, instance.do_step, multiple * step,
-                instance.get_real, _value_refs(refs), n_out, out_ptr, out_view)
-        return plan, buffer
+        in_refs = _value_refs([self.variables[name][c.target_variable].valueReference
+                               for c in inputs])
+        out_refs = _value_refs(refs)
+        address = ctypes.addressof
+        plan = (name, instance.component, _by_address(instance.set_real, _VALUES_CALL),
+                address(in_refs), len(in_refs), in_ptr, gathers,
+                _by_address(instance.do_step, _STEP_CALL), multiple * step,
+                _by_address(instance.get_real, _VALUES_CALL), address(out_refs), n_out,
+                out_ptr, out_view)
+        # The plan holds addresses: the arrays behind them live as long as the run.
+        return plan, (buffer, in_refs, out_refs)
 
     def discrete_recorder(self, n_rows: int):
         """The Integer/Boolean signals: ``(record, store, columns)``, where ``record(row)``
