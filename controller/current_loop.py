@@ -28,16 +28,13 @@ import math
 import warnings
 from typing import NamedTuple
 
+from plant.checks import positive
+
 # python-control (with scipy) is imported by the functions that use it: importing it takes
 # ~1.5 s, which every process using the controller paid, although only the voltage output
 # designs a current loop.
 
 
-def _positive(name, value):
-    value = float(value)
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} = {value!r} must be finite and > 0")
-    return value
 
 
 class CurrentLoopDesign(NamedTuple):
@@ -112,10 +109,10 @@ def design_current_loop(resistance, inductance, sample_time, bandwidth,
     """
     import control
 
-    R = _positive("resistance", resistance)
-    L = _positive("inductance", inductance)
-    T = _positive("sample_time", sample_time)
-    wc = _positive("bandwidth", bandwidth)
+    R = positive("resistance", resistance)
+    L = positive("inductance", inductance)
+    T = positive("sample_time", sample_time)
+    wc = positive("bandwidth", bandwidth)
     if not wc * T < math.pi:
         raise ValueError(f"bandwidth = {wc!r} rad/s must be below the Nyquist frequency "
                          f"pi / sample_time = {math.pi / T!r} rad/s")
@@ -171,7 +168,7 @@ class CurrentLoop:
     """
 
     def __init__(self, kp, ki, back_emf_per_joint_speed, voltage_max, current_max):
-        self.kp = _positive("kp", kp)
+        self.kp = positive("kp", kp)
         self.ki = float(ki)
         if not (math.isfinite(self.ki) and self.ki >= 0.0):
             raise ValueError(f"ki = {ki!r} must be finite and >= 0")
@@ -180,8 +177,8 @@ class CurrentLoop:
                 and self.back_emf_per_joint_speed >= 0.0):
             raise ValueError(f"back_emf_per_joint_speed = {back_emf_per_joint_speed!r} "
                              "must be finite and >= 0")
-        self.voltage_max = _positive("voltage_max", voltage_max)
-        self.current_max = _positive("current_max", current_max)
+        self.voltage_max = positive("voltage_max", voltage_max)
+        self.current_max = positive("current_max", current_max)
         self.integral = 0.0
         self.saturated = False
 
@@ -252,20 +249,20 @@ class VoltageOutputStage:
     def __init__(self, resistance, inductance, torque_constant, back_emf_constant,
                  gear_ratio, gear_efficiency, voltage_max, current_max, bandwidth,
                  delay_samples=0):
-        self.resistance = _positive("motor_resistance", resistance)
-        self.inductance = _positive("motor_inductance", inductance)
-        torque_constant = _positive("motor_torque_constant", torque_constant)
-        back_emf_constant = _positive("motor_back_emf_constant", back_emf_constant)
-        gear_ratio = _positive("motor_gear_ratio", gear_ratio)
-        gear_efficiency = _positive("motor_gear_efficiency", gear_efficiency)
+        self.resistance = positive("motor_resistance", resistance)
+        self.inductance = positive("motor_inductance", inductance)
+        torque_constant = positive("motor_torque_constant", torque_constant)
+        back_emf_constant = positive("motor_back_emf_constant", back_emf_constant)
+        gear_ratio = positive("motor_gear_ratio", gear_ratio)
+        gear_efficiency = positive("motor_gear_efficiency", gear_efficiency)
         if gear_efficiency > 1.0:
             raise ValueError(f"motor_gear_efficiency = {gear_efficiency!r} must be <= 1")
         self.torque_per_ampere = gear_efficiency * gear_ratio * torque_constant
-        self.bandwidth = _positive("current_loop_bandwidth", bandwidth)
+        self.bandwidth = positive("current_loop_bandwidth", bandwidth)
         self.delay_samples = delay_samples
         self.loop = CurrentLoop(1.0, 0.0, back_emf_constant * gear_ratio,
-                                _positive("motor_voltage_max", voltage_max),
-                                _positive("motor_current_max", current_max))
+                                positive("motor_voltage_max", voltage_max),
+                                positive("motor_current_max", current_max))
         self.design = None
 
     def design_for(self, dt) -> CurrentLoopDesign:

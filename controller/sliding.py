@@ -34,6 +34,7 @@ import operator
 from typing import NamedTuple
 
 from controller.fuzzy import FuzzySystem
+from plant.checks import non_negative, positive
 
 LAW_NAMES = ("csmc", "boundary_layer", "afsc")
 
@@ -61,18 +62,8 @@ def sat(x):
     return x
 
 
-def _positive(name, value):
-    value = float(value)
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} = {value!r} must be finite and > 0")
-    return value
 
 
-def _non_negative(name, value):
-    value = float(value)
-    if not (math.isfinite(value) and value >= 0.0):
-        raise ValueError(f"{name} = {value!r} must be finite and >= 0")
-    return value
 
 
 class LawOutput(NamedTuple):
@@ -102,7 +93,7 @@ class SlidingLaw:
     name = ""
 
     def __init__(self, lambda_s, tau_max=math.inf):
-        self.lambda_s = _positive("lambda_s", lambda_s)
+        self.lambda_s = positive("lambda_s", lambda_s)
         tau_max = float(tau_max)
         if not tau_max > 0.0:
             raise ValueError(f"tau_max = {tau_max!r} must be > 0")
@@ -181,7 +172,7 @@ class ConventionalSMC(SlidingLaw):
 
     def __init__(self, lambda_s, K, tau_max=math.inf):
         super().__init__(lambda_s, tau_max)
-        self.K = _positive("K", K)
+        self.K = positive("K", K)
 
     def reaching_term(self, s):
         return self.K * sgn(s), 0.0
@@ -209,8 +200,8 @@ class BoundaryLayerSMC(SlidingLaw):
 
     def __init__(self, lambda_s, K, phi, tau_max=math.inf):
         super().__init__(lambda_s, tau_max)
-        self.K = _positive("K", K)
-        self.phi = _positive("phi", phi)
+        self.K = positive("K", K)
+        self.phi = positive("phi", phi)
 
     def reaching_term(self, s):
         return self.K * sat(s / self.phi), 0.0
@@ -248,8 +239,8 @@ class AdaptiveFuzzySMC(SlidingLaw):
                 raise ValueError(f"theta0_{i} = {t!r} is not finite")
         self.fuzzy = fuzzy
         self.theta0 = theta0
-        self.gamma = _positive("gamma", gamma)
-        self.k_robust = _non_negative("k_robust", k_robust)
+        self.gamma = positive("gamma", gamma)
+        self.k_robust = non_negative("k_robust", k_robust)
         self.theta = list(theta0)
         self._phi = fuzzy.regressor(0.0)
 
@@ -293,10 +284,10 @@ def make_law(name, lambda_s, K=1.0, phi=0.1, gamma=PAPER_GAMMA, k_robust=0.0,
         If ``name`` is unknown or a parameter is invalid; ``fuzzy`` is required for
         ``afsc``.
     """
-    _positive("K", K)
-    _positive("phi", phi)
-    _positive("gamma", gamma)
-    _non_negative("k_robust", k_robust)
+    positive("K", K)
+    positive("phi", phi)
+    positive("gamma", gamma)
+    non_negative("k_robust", k_robust)
     if name == "csmc":
         return ConventionalSMC(lambda_s, K, tau_max)
     if name == "boundary_layer":

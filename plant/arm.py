@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from plant.checks import non_negative, positive
+
 
 @dataclass(frozen=True)
 class ArmParameters:
@@ -49,11 +51,8 @@ class ArmParameters:
 
     def __post_init__(self):
         for name in ("l1", "l2", "l3", "m1", "m2", "m3"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"ArmParameters: {name} = {value!r} must be finite and > 0")
-        if not (math.isfinite(self.g) and self.g >= 0.0):
-            raise ValueError(f"ArmParameters: g = {self.g!r} must be finite and >= 0")
+            positive(name, getattr(self, name), "ArmParameters")
+        non_negative("g", self.g, "ArmParameters")
         if not math.isfinite(self.inclination):
             raise ValueError(f"ArmParameters: inclination = {self.inclination!r} "
                              "must be finite")

@@ -8,22 +8,6 @@ from typing import Any
 OUTPUT_NAMES = ("tau", "current", "voltage", "power")
 
 
-def positive(owner: str, name: str, value: float) -> float:
-    """``value`` as a float; ``ValueError`` naming ``name`` unless finite and > 0."""
-    value = float(value)
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{owner}: {name} = {value!r} must be finite and > 0")
-    return value
-
-
-def non_negative(owner: str, name: str, value: float) -> float:
-    """``value`` as a float; ``ValueError`` naming ``name`` unless finite and >= 0."""
-    value = float(value)
-    if not (math.isfinite(value) and value >= 0.0):
-        raise ValueError(f"{owner}: {name} = {value!r} must be finite and >= 0")
-    return value
-
-
 class Actuator:
     """Base class: the step interface, input checks and the output attributes.
 

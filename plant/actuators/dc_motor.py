@@ -41,7 +41,8 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
-from plant.actuators.base import Actuator, positive
+from plant.actuators.base import Actuator
+from plant.checks import positive
 from plant.actuators.motor import RE40_HD160, MotorParameters
 
 
@@ -59,7 +60,7 @@ class DCMotor(Actuator):
     def __init__(self, motor: MotorParameters = RE40_HD160, max_substep: float = 5e-4):
         super().__init__()
         self.motor = motor
-        self.max_substep = positive("DCMotor", "max_substep", max_substep)
+        self.max_substep = positive("max_substep", max_substep, "DCMotor")
         self._substeps_cache: dict[float, tuple] = {}
         self.i = 0.0
         self.theta = 0.0

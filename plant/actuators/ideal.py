@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from plant.actuators.base import Actuator, positive
+from plant.actuators.base import Actuator
+from plant.checks import positive
 
 
 class IdealActuator(Actuator):
@@ -21,7 +22,7 @@ class IdealActuator(Actuator):
 
     def __init__(self, tau_max: float = 100.0):
         super().__init__()
-        self.tau_max = positive("IdealActuator", "tau_max", tau_max)
+        self.tau_max = positive("tau_max", tau_max, "IdealActuator")
 
     def step(self, t, dt, command, omega, q):
         self.check_inputs(dt, command, omega, q)

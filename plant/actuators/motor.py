@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from plant.actuators.base import non_negative, positive
+from plant.checks import non_negative, positive
 
 
 @dataclass(frozen=True)
@@ -78,9 +78,9 @@ class MotorParameters:
         for name in ("resistance", "inductance", "torque_constant", "back_emf_constant",
                      "rotor_inertia", "gear_ratio", "gear_efficiency", "voltage_max",
                      "current_max", "current_rated", "gear_stiffness"):
-            positive("MotorParameters", name, getattr(self, name))
+            positive(name, getattr(self, name), "MotorParameters")
         for name in ("friction_coulomb", "friction_viscous", "gear_damping", "backlash"):
-            non_negative("MotorParameters", name, getattr(self, name))
+            non_negative(name, getattr(self, name), "MotorParameters")
         if self.gear_efficiency > 1.0:
             raise ValueError(f"MotorParameters: gear_efficiency = {self.gear_efficiency!r} "
                              "must be <= 1")

@@ -20,7 +20,8 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from plant.actuators.base import Actuator, positive
+from plant.actuators.base import Actuator
+from plant.checks import positive
 from plant.actuators.motor import RE40_HD160, MotorParameters
 
 
@@ -44,9 +45,9 @@ class TorqueLoopActuator(Actuator):
                  motor: MotorParameters = RE40_HD160):
         super().__init__()
         name = "TorqueLoopActuator"
-        self.natural_frequency = positive(name, "natural_frequency", natural_frequency)
-        self.damping_ratio = positive(name, "damping_ratio", damping_ratio)
-        self.tau_max = positive(name, "tau_max", tau_max)
+        self.natural_frequency = positive("natural_frequency", natural_frequency, name)
+        self.damping_ratio = positive("damping_ratio", damping_ratio, name)
+        self.tau_max = positive("tau_max", tau_max, name)
         self.motor = motor
         wn, zeta = self.natural_frequency, self.damping_ratio
         self.loop = control.tf([wn ** 2], [1.0, 2.0 * zeta * wn, wn ** 2])
