@@ -247,72 +247,56 @@ def _first_bad(view, names) -> str:
     return "?"
 
 
-def _gauss_seidel(phases, k_start, k_stop, h, record, width, copies, extra, rec_mult,
-                  state):
-    """Steps ``k_start .. k_stop - 1``; ``state`` = [next record row, steps until it].
+def _gauss_seidel_step(plan, t, isfinite=math.isfinite):
+    """One communication step, each component's inputs set just before it steps."""
+    for (ci, comp, set_real, in_vr, n_in, in_ptr, gathers, do_step, dt,
+         get_real, out_vr, n_out, out_ptr, out_view) in plan:
+        for dst, j, src, i in gathers:
+            dst[j] = src[i]
+        if n_in and (s := set_real(comp, in_vr, n_in, in_ptr)) > 1:
+            raise FmuFailure(ci, "fmi2SetReal", s, t)
+        if (s := do_step(comp, t, dt, 1)) > 1:
+            raise FmuFailure(ci, "fmi2DoStep", s, t)
+        if (s := get_real(comp, out_vr, n_out, out_ptr)) > 1:
+            raise FmuFailure(ci, "fmi2GetReal", s, t + dt)
+        if not isfinite(sum(out_view)):
+            raise FmuFailure(ci, "fmi2GetReal", None, t + dt, nonfinite=True)
+
+
+def _jacobi_step(plan, t, isfinite=math.isfinite):
+    """One communication step, every component stepping on the outputs at ``t``."""
+    for (ci, comp, set_real, in_vr, n_in, in_ptr, gathers, do_step, dt,
+         _get, _vr, _n, _ptr, _view) in plan:
+        for dst, j, src, i in gathers:
+            dst[j] = src[i]
+        if n_in and (s := set_real(comp, in_vr, n_in, in_ptr)) > 1:
+            raise FmuFailure(ci, "fmi2SetReal", s, t)
+        if (s := do_step(comp, t, dt, 1)) > 1:
+            raise FmuFailure(ci, "fmi2DoStep", s, t)
+    for (ci, comp, _set, _ivr, _nin, _iptr, _g, _step, dt,
+         get_real, out_vr, n_out, out_ptr, out_view) in plan:
+        if (s := get_real(comp, out_vr, n_out, out_ptr)) > 1:
+            raise FmuFailure(ci, "fmi2GetReal", s, t + dt)
+        if not isfinite(sum(out_view)):
+            raise FmuFailure(ci, "fmi2GetReal", None, t + dt, nonfinite=True)
+
+
+SCHEME_STEPS = {"gauss-seidel": _gauss_seidel_step, "jacobi": _jacobi_step}
+
+
+def _step_range(scheme_step, phases, k_start, k_stop, h, record, width, copies, extra,
+                rec_mult, state):
+    """Steps ``k_start .. k_stop - 1`` with ``scheme_step``; ``state`` = [next record row,
+    steps until it].
 
     ``record`` is the flat memoryview of the (rows, ``width``) record array, ``copies``
     copy the table into one of its rows; ``extra(row)``, when given, records the
     Integer/Boolean signals. A status above fmi2Warning (1) raises :class:`FmuFailure`."""
-    isfinite = math.isfinite
     n_phases = len(phases)
     row, countdown = state
     try:
         for k in range(k_start, k_stop):
-            t = k * h
-            for (ci, comp, set_real, in_vr, n_in, in_ptr, gathers, do_step, dt,
-                 get_real, out_vr, n_out, out_ptr, out_view) in phases[k % n_phases]:
-                for dst, j, src, i in gathers:
-                    dst[j] = src[i]
-                if n_in and (s := set_real(comp, in_vr, n_in, in_ptr)) > 1:
-                    raise FmuFailure(ci, "fmi2SetReal", s, t)
-                if (s := do_step(comp, t, dt, 1)) > 1:
-                    raise FmuFailure(ci, "fmi2DoStep", s, t)
-                if (s := get_real(comp, out_vr, n_out, out_ptr)) > 1:
-                    raise FmuFailure(ci, "fmi2GetReal", s, t + dt)
-                if not isfinite(sum(out_view)):
-                    raise FmuFailure(ci, "fmi2GetReal", None, t + dt, nonfinite=True)
-            countdown -= 1
-            if not countdown:
-                countdown = rec_mult
-                offset = row * width
-                for a, b, segment in copies:
-                    record[offset + a:offset + b] = segment
-                if extra is not None:
-                    extra(row)
-                row += 1
-    except FmuFailure as failure:
-        failure.rows, failure.steps_done = row, k
-        if math.isnan(failure.time):  # raised while recording the sample at t_(k+1)
-            failure.time = (k + 1) * h
-        raise
-    state[0], state[1] = row, countdown
-
-
-def _jacobi(phases, k_start, k_stop, h, record, width, copies, extra, rec_mult,
-            state):
-    """As :func:`_gauss_seidel`, every component stepping on the outputs at ``t_k``."""
-    isfinite = math.isfinite
-    n_phases = len(phases)
-    row, countdown = state
-    try:
-        for k in range(k_start, k_stop):
-            t = k * h
-            plan = phases[k % n_phases]
-            for (ci, comp, set_real, in_vr, n_in, in_ptr, gathers, do_step, dt,
-                 _get, _vr, _n, _ptr, _view) in plan:
-                for dst, j, src, i in gathers:
-                    dst[j] = src[i]
-                if n_in and (s := set_real(comp, in_vr, n_in, in_ptr)) > 1:
-                    raise FmuFailure(ci, "fmi2SetReal", s, t)
-                if (s := do_step(comp, t, dt, 1)) > 1:
-                    raise FmuFailure(ci, "fmi2DoStep", s, t)
-            for (ci, comp, _set, _ivr, _nin, _iptr, _g, _step, dt,
-                 get_real, out_vr, n_out, out_ptr, out_view) in plan:
-                if (s := get_real(comp, out_vr, n_out, out_ptr)) > 1:
-                    raise FmuFailure(ci, "fmi2GetReal", s, t + dt)
-                if not isfinite(sum(out_view)):
-                    raise FmuFailure(ci, "fmi2GetReal", None, t + dt, nonfinite=True)
+            scheme_step(phases[k % n_phases], k * h)
             countdown -= 1
             if not countdown:
                 countdown = rec_mult
@@ -439,7 +423,7 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         _initialize(scenario, instances, plans)
         _record_row(record_view, width, copies, extra, 0, 0.0, 0)
         state = [1, rec_mult]
-        loop = _gauss_seidel if scenario.scheme == "gauss-seidel" else _jacobi
+        scheme_step = SCHEME_STEPS[scenario.scheme]
         pending = [(_event_step(e.time, h), e) for e in scenario.events]
         chunk = max(1, n_steps // PROGRESS_CHUNKS)
         k = 0
@@ -450,7 +434,8 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
             if k >= n_steps:
                 break
             k_next = min(n_steps, k + chunk, pending[0][0] if pending else n_steps)
-            loop(phases, k, k_next, h, record_view, width, copies, extra, rec_mult, state)
+            _step_range(scheme_step, phases, k, k_next, h, record_view, width, copies, extra,
+                        rec_mult, state)
             k = k_next
             if on_progress is not None:
                 on_progress(k * h, scenario.stop_time)
