@@ -63,6 +63,20 @@ class ArmParameters:
         return self.g * math.sin(self.inclination)
 
 
+
+# Unit and meaning of each ArmParameters field, for the interfaces that expose them.
+ARM_PARAMETER_INFO: dict[str, tuple[str, str]] = {
+    "l1": ("m", "length of link 1"),
+    "l2": ("m", "length of link 2"),
+    "l3": ("m", "length of link 3"),
+    "m1": ("kg", "brake mass at joint 2"),
+    "m2": ("kg", "brake mass at joint 3"),
+    "m3": ("kg", "end-effector mass at the tip, without payload"),
+    "g": ("m/s2", "gravitational acceleration"),
+    "inclination": ("rad", "plane of motion against the horizontal; in-plane gravity "
+                           "g sin(inclination)"),
+}
+
 def arm_constants(l1, l2, l3, m1, m2, m3, g_plane):
     """The configuration-independent products :func:`dynamics_terms` needs.
 

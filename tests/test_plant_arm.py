@@ -138,3 +138,11 @@ def test_horizontal_plane_has_no_gravity():
 def test_bad_parameters_name_the_field(field, value):
     with pytest.raises(ValueError, match=rf"\b{field} = "):
         ArmParameters(**{field: value})
+
+
+def test_parameter_info_covers_every_field_once():
+    from dataclasses import fields
+
+    from plant.arm import ARM_PARAMETER_INFO, ArmParameters
+
+    assert list(ARM_PARAMETER_INFO) == [f.name for f in fields(ArmParameters)]

@@ -5,7 +5,7 @@ import math
 from pythonfmu import DefaultExperiment
 
 from fmus.framework import CoreSlave, input, output, parameter
-from plant.arm import ArmParameters
+from plant.arm import ARM_PARAMETER_INFO, ArmParameters
 from plant.simulator import PassiveArmSimulator
 
 ARM = ArmParameters()
@@ -18,15 +18,8 @@ class PassiveArm(CoreSlave):
     # 2 s of joint 2 braked and link 3 swung through the coupling by the input's 2 N·m.
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=0.01)
     variables = (
-        parameter("l1", ARM.l1, "m", "length of link 1"),
-        parameter("l2", ARM.l2, "m", "length of link 2"),
-        parameter("l3", ARM.l3, "m", "length of link 3"),
-        parameter("m1", ARM.m1, "kg", "brake mass at joint 2"),
-        parameter("m2", ARM.m2, "kg", "brake mass at joint 3"),
-        parameter("m3", ARM.m3, "kg", "end-effector mass at the tip (payload_mass is added)"),
-        parameter("g", ARM.g, "m/s2", "gravitational acceleration"),
-        parameter("inclination", ARM.inclination, "rad",
-                  "plane of motion against the horizontal; in-plane gravity g sin(inclination)"),
+        *(parameter(name, getattr(ARM, name), *ARM_PARAMETER_INFO[name])
+          for name in ARM_PARAMETER_INFO),
         parameter("q1_0", 0.0, "rad", "initial angle of link 1 (absolute)"),
         parameter("q2_0", 0.0, "rad", "initial angle of joint 2 (relative)"),
         parameter("q3_0", 0.0, "rad", "initial angle of joint 3 (relative)"),
@@ -86,8 +79,7 @@ class PassiveArm(CoreSlave):
         return math.inf if value == 0.0 else value
 
     def create_core(self):
-        arm = ArmParameters(self.l1, self.l2, self.l3, self.m1, self.m2, self.m3, self.g,
-                            self.inclination)
+        arm = ArmParameters(**{name: getattr(self, name) for name in ARM_PARAMETER_INFO})
         self.core = PassiveArmSimulator(
             arm, brake2_capacity=self._capacity("brake2_capacity"),
             brake3_capacity=self._capacity("brake3_capacity"),

@@ -9,7 +9,7 @@ from controller.digital import SlidingController as SlidingControllerCore
 from controller.sliding import LAW_NAMES, PAPER_GAMMA, PAPER_THETA0
 from fmus.framework import CoreSlave, input, output, parameter
 from plant.actuators.motor import MOTOR_PARAMETER_INFO, RE40_HD160
-from plant.arm import ArmParameters
+from plant.arm import ARM_PARAMETER_INFO, ArmParameters
 
 DEFAULT_CENTERS = (-1.5, -0.75, 0.0, 0.75, 1.5)
 DEFAULT_WIDTH = 0.375
@@ -50,15 +50,9 @@ class SlidingController(CoreSlave):
                     f"standard deviation of input set {SET_NAMES[i - 1]}")
           for i in range(1, 6)),
         parameter("tau_max", 50.0, "N.m", "joint-1 torque limit"),
-        parameter("l1", ARM.l1, "m", "nominal length of link 1"),
-        parameter("l2", ARM.l2, "m", "nominal length of link 2"),
-        parameter("l3", ARM.l3, "m", "nominal length of link 3"),
-        parameter("m1", ARM.m1, "kg", "nominal brake mass at joint 2"),
-        parameter("m2", ARM.m2, "kg", "nominal brake mass at joint 3"),
-        parameter("m3", ARM.m3, "kg", "nominal end-effector mass (no payload)"),
-        parameter("g", ARM.g, "m/s2", "gravitational acceleration"),
-        parameter("inclination", ARM.inclination, "rad",
-                  "nominal plane inclination (0 horizontal)"),
+        *(parameter(name, getattr(ARM, name), ARM_PARAMETER_INFO[name][0],
+                    f"nominal model: {ARM_PARAMETER_INFO[name][1]}")
+          for name in ARM_PARAMETER_INFO),
         parameter("ref_amplitude", 0.5, "rad", "sinusoid reference amplitude"),
         parameter("ref_frequency", 1.0, "rad/s", "sinusoid reference angular frequency"),
         parameter("ref_offset", 0.0, "rad", "sinusoid reference offset"),
@@ -112,8 +106,7 @@ class SlidingController(CoreSlave):
                                   bandwidth=self.current_loop_bandwidth)
 
     def create_core(self):
-        arm = ArmParameters(self.l1, self.l2, self.l3, self.m1, self.m2, self.m3, self.g,
-                            self.inclination)
+        arm = ArmParameters(**{name: getattr(self, name) for name in ARM_PARAMETER_INFO})
         self.core = SlidingControllerCore.from_parameters(
             law=self._law_name(), mode=self.mode, lambda_s=self.lambda_s, K=self.K,
             phi=self.phi, gamma=self.gamma, k_robust=self.k_robust,
