@@ -16,6 +16,10 @@ Cases
     ``profile``     the paper scenario with the master's timing mode: seconds inside each
                     FMU's FMI calls; master overhead per step = loop time of the normal run
                     minus those.
+    ``route``       the paper scenario through our master with every model's physics
+                    stubbed out (``step_core`` does nothing): the same FMUs, variables and
+                    FMI calls, so its time per step is what the FMI route alone costs
+                    (master, ctypes, pythonfmu's wrapper, the framework's get/set).
     ``plain``       the same plant and controller cores (built by the FMU classes from the
                     same parameters) stepped in a plain Python loop, no FMI: the floor for
                     this language. Checked against the master's q3.
@@ -47,6 +51,8 @@ from pathlib import Path
 
 PAPER_SCENARIO = "paper_afsc"
 TARGET_PAPER_WALL_S = 0.8
+# The same target as a rate: 24 s simulated in 0.8 s.
+TARGET_REAL_TIME_FACTOR = 30.0
 TARGET_FLOOR_RATIO = 3.0
 TARGET_SWEEP_SPEEDUP = 1.7
 TARGET_PEAK_RSS_MB = 200.0
@@ -64,6 +70,7 @@ CASE_DESCRIPTIONS = {
     "paper": "paper scenario, master (AFSC, direct actuator, 2 FMUs)",
     "paper_ideal": "paper scenario, master, IdealActuator FMU (3 FMUs)",
     "profile": "paper scenario, master timing mode",
+    "route": "paper scenario, master, physics stubbed out (FMI route)",
     "plain": "plain Python loop over the same cores, no FMI",
     "libcosim": "libcosim on the exported SSP (same FMUs)",
     "dc_motor": "paper scenario, master, actuator=dc_motor (3 FMUs)",
@@ -148,7 +155,10 @@ def case_profile(fmu_dir, repeat, stop_time):
             "timing_keys": sorted(timed.timing)}
 
 
-def _model_classes():
+def _model_classes(register=False):
+    """The model classes of every FMU script, by model identifier. ``register``: also
+    enter each script in ``sys.modules`` under its module name, where pythonfmu's import
+    of an FMU's script finds it (so an FMU loaded later in this process runs this class)."""
     import importlib.util
 
     from fmus.build import discover_models
@@ -157,6 +167,8 @@ def _model_classes():
     for model in discover_models():
         spec = importlib.util.spec_from_file_location(model.script.stem, model.script)
         module = importlib.util.module_from_spec(spec)
+        if register:
+            sys.modules[model.script.stem] = module
         spec.loader.exec_module(module)
         classes[model.model_identifier] = getattr(module, model.model_identifier)
     return classes
@@ -252,6 +264,26 @@ def case_libcosim(fmu_dir, repeat, stop_time):
             "steps": scenario.n_steps, "recorded": len(record)}
 
 
+def _no_physics(slave, current_time, step_size):
+    """A ``step_core`` that leaves the core and the outputs as they are."""
+
+
+def case_route(fmu_dir, repeat, stop_time):
+    """The paper scenario with every model's ``step_core`` a no-op, in a process where the
+    FMUs' scripts are taken from this process's ``sys.modules``."""
+    classes = _model_classes(register=True)
+    scenario = _paper((), stop_time)
+    for component in scenario.components.values():
+        classes[component.fmu].step_core = _no_physics
+    _, result, walls, cpus = _timed_runs(scenario, _paper((), WARM_UP_S), fmu_dir, repeat)
+    stubbed = result.signals["plant.q3"]
+    if stubbed.min() != stubbed.max():
+        raise RuntimeError("route case: the stubbed plant moved, so the FMUs did not run "
+                           "the stubbed classes")
+    return {"walls_s": walls, "cpu_s": cpus, "simulated_s": scenario.stop_time,
+            "steps": scenario.n_steps, "status": result.status}
+
+
 def case_memory(fmu_dir, stop_time, record_interval):
     from orchestration.master import run
 
@@ -275,6 +307,8 @@ def _run_case(args) -> dict:
         out = case_master(fmu_dir, repeat, stop, ["actuator=dc_motor"])
     elif name == "profile":
         out = case_profile(fmu_dir, repeat, stop)
+    elif name == "route":
+        out = case_route(fmu_dir, repeat, stop)
     elif name == "plain":
         out = case_plain(fmu_dir, repeat, stop)
     elif name == "libcosim":
@@ -362,6 +396,14 @@ def summarise(cases: dict, sweeps: dict) -> dict:
     # What the FMI route costs on top of the cores: master, pythonfmu, ctypes.
     derived["fmi_and_master_us_per_step"] = (derived["paper_us_per_step"]
                                              - plain_wall / steps * 1e6)
+    # The route with nothing to compute, plus the cores without any route: the fastest
+    # this design (Python cores behind pythonfmu) can run the paper scenario.
+    route = cases.get("route", {})
+    derived["route_us_per_step"] = _median(route) / route.get("steps", math.nan) * 1e6
+    derived["design_floor_s"] = plain_wall + _median(route)
+    derived["design_floor_us_per_step"] = derived["design_floor_s"] / steps * 1e6
+    derived["target_us_per_step"] = (paper.get("simulated_s", math.nan) / steps
+                                     / TARGET_REAL_TIME_FACTOR * 1e6)
     rate1 = sweeps.get("1", {}).get("runs_per_minute", math.nan)
     rate2 = sweeps.get("2", {}).get("runs_per_minute", math.nan)
     derived["sweep_speedup_2_over_1"] = rate2 / rate1
@@ -442,6 +484,13 @@ def format_table(report: dict) -> str:
                  f" plain-loop cores {_fmt(derived['paper_us_per_step'] - derived['fmi_and_master_us_per_step'])}"
                  f" + FMI route (master, ctypes, pythonfmu) "
                  f"{_fmt(derived['fmi_and_master_us_per_step'])}")
+    if math.isfinite(derived.get("route_us_per_step", math.nan)):
+        lines.append(f"FMI route alone (physics stubbed out): "
+                     f"{_fmt(derived['route_us_per_step'])} us/step; plain-loop cores + "
+                     f"route = {_fmt(derived['design_floor_us_per_step'])} us/step "
+                     f"({_fmt(derived['design_floor_s'], ' s')}), the floor of this design;"
+                     f" real time x{TARGET_REAL_TIME_FACTOR:g} allows "
+                     f"{_fmt(derived['target_us_per_step'])} us/step")
     plain = report["cases"].get("plain", {})
     if "max_abs_q3_difference_to_master_rad" in plain:
         lines.append(f"plain loop vs master: max |q3 difference| = "

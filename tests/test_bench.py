@@ -24,7 +24,7 @@ def test_bench_quick_writes_bench_json(tmp_path, capsys):
     for name, case in report["cases"].items():
         assert "error" not in case, (name, case)
         assert case["peak_rss_mb"] > 0.0
-    for name in ("paper", "paper_ideal", "plain", "dc_motor"):
+    for name in ("paper", "paper_ideal", "plain", "dc_motor", "route"):
         walls = report["cases"][name]["walls_s"]
         assert len(walls) == 1 and walls[0] > 0.0
     assert report["cases"]["paper"]["actuator"] == "direct"
@@ -35,6 +35,9 @@ def test_bench_quick_writes_bench_json(tmp_path, capsys):
     derived = report["derived"]
     assert derived["paper_wall_s"] > 0.0
     assert set(derived["fmu_us_per_step"]) == {"plant", "controller"}
+    # The route case fails by itself when the stubbed plant moves (FMUs not stubbed).
+    assert report["cases"]["route"]["status"] == "ok"
+    assert derived["route_us_per_step"] > 0.0
     assert {t["target"] for t in report["targets"]} == TARGETS
     verdicts = {t["target"]: t["met"] for t in report["targets"]}
     assert verdicts["sweep 2 workers / 1 worker >= 1.7"] is None  # --no-sweep
@@ -46,6 +49,7 @@ def test_summarise_derives_ratios_and_verdicts():
     cases = {"paper": {"walls_s": [1.0, 2.0, 3.0], "steps": 1000, "simulated_s": 24.0,
                        "peak_rss_mb": 150.0},
              "plain": {"walls_s": [0.5]}, "libcosim": {"walls_s": [4.0]},
+             "route": {"walls_s": [0.25], "steps": 1000},
              "profile": {"steps": 1000, "timed_loop_s": [3.0],
                          "fmu_calls_s": {"plant": [1.0], "controller": [0.5]}},
              "memory_short": {"peak_rss_mb": 100.0, "recorded_mb": 1.0},
@@ -60,6 +64,9 @@ def test_summarise_derives_ratios_and_verdicts():
     assert math.isclose(derived["master_overhead_us_per_step"], 3000.0 - 1500.0)
     assert math.isclose(derived["fmi_and_master_us_per_step"], 2000.0 - 500.0)
     assert math.isclose(derived["sweep_speedup_2_over_1"], 1.8)
+    assert math.isclose(derived["route_us_per_step"], 250.0)
+    assert math.isclose(derived["design_floor_s"], 0.75)
+    assert math.isclose(derived["target_us_per_step"], 24.0 / 1000 / 30.0 * 1e6)
     verdicts = {t["target"]: t["met"] for t in summary["targets"]}
     assert verdicts == {"paper wall <= 0.8 s (RTF >= 30)": False,
                         "master / plain loop <= 3": False, "master / libcosim <= 1": True,
