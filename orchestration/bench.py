@@ -587,7 +587,8 @@ def add_parser(subparsers) -> None:
     from orchestration.cli import DEFAULT_FMU_DIR, DEFAULT_OUT
 
     parser = subparsers.add_parser(
-        "bench", help="measure run speed, the plain-loop floor, libcosim, sweeps, memory",
+        "bench", help="measure run speed, the plain-loop floor, the FMI route, libcosim, "
+             "sweeps, memory",
         description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT / "bench",
                         help=f"output folder of bench.json (default {DEFAULT_OUT}/bench)")
