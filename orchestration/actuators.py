@@ -31,13 +31,14 @@ from fmpy import read_model_description
 from matplotlib.figure import Figure
 
 from controller.current_loop import design_current_loop
+from orchestration.cli import DEFAULT_FMU_DIR, add_study_arguments
+from orchestration.cli import DEFAULT_OUT as CLI_DEFAULT_OUT
 from orchestration.metrics import (HF_CUTOFF_HZ, compute_metrics, high_frequency_share,
                                    total_variation, write_metrics)
 from orchestration.plots import save_figure
 from orchestration.report import CHATTER_HF_SHARE_MAX, after_last_event, fmt
 
-DEFAULT_OUT = Path("passive-arm-out/actuators")
-DEFAULT_FMU_DIR = Path("passive-arm-out/fmus")
+DEFAULT_OUT = CLI_DEFAULT_OUT / "actuators"
 ACTUATORS = ("direct", "ideal", "torque_loop", "dc_motor")
 CONTROLLERS = (("CSMC", "paper_csmc"), ("AFSC", "paper_afsc"))
 # Variants that isolate a cause: (controller, scenario, key, overrides, what changes).
@@ -377,16 +378,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
         "actuators", help="run CSMC and AFSC with every actuator model and write a "
                           "comparison report.md", description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                        help=f"output folder (default {DEFAULT_OUT})")
-    parser.add_argument("--fmu-dir", "--fmus", dest="fmu_dir", type=Path,
-                        default=DEFAULT_FMU_DIR,
-                        help=f"FMU build folder (default {DEFAULT_FMU_DIR})")
-    parser.add_argument("--set", dest="overrides", action="append", default=[],
-                        metavar="KEY=VALUE", help="override applied to every scenario")
-    parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
-                        help="shorten every run to SECONDS, events scaled (a quick look)")
-    parser.add_argument("--quiet", action="store_true", help="no progress output")
+    add_study_arguments(parser, DEFAULT_OUT)
     parser.add_argument("--no-variants", dest="variants", action="store_false",
                         help="skip the DC-motor variants that isolate causes")
     parser.set_defaults(func=main)

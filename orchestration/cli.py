@@ -42,6 +42,21 @@ EXIT_USER_ERROR = 2
 EXIT_INTERRUPTED = 130
 
 
+
+def add_study_arguments(parser: argparse.ArgumentParser, default_out: Path) -> None:
+    """The options of the studies that run several scenarios into one report (``paper``,
+    ``actuators``): ``--out``, ``--fmu-dir``, ``--set``, ``--stop-time``, ``--quiet``."""
+    parser.add_argument("--out", type=Path, default=default_out,
+                        help=f"output folder (default {default_out})")
+    parser.add_argument("--fmu-dir", "--fmus", dest="fmu_dir", type=Path,
+                        default=DEFAULT_FMU_DIR,
+                        help=f"FMU build folder, built when stale (default {DEFAULT_FMU_DIR})")
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="KEY=VALUE", help="override applied to every scenario")
+    parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
+                        help="shorten every run to SECONDS, events scaled (a quick look)")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+
 def _one_line(text) -> str:
     return " | ".join(line.strip() for line in str(text).splitlines() if line.strip())
 

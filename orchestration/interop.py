@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-DEFAULT_FMU_DIR = Path("passive-arm-out") / "fmus"
+from orchestration.cli import DEFAULT_FMU_DIR
 
 
 def add_parser(subparsers) -> None:

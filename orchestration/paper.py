@@ -26,13 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestration.cli import DEFAULT_FMU_DIR, add_study_arguments
+from orchestration.cli import DEFAULT_OUT as CLI_DEFAULT_OUT
 from orchestration.metrics import compute_metrics, write_metrics
 from orchestration.plots import write_figures, write_overlays
 from orchestration.report import CHATTER_HF_SHARE_MAX, RunEntry, fmt, write_report
 
-DEFAULT_OUT = Path("passive-arm-out/paper")
+DEFAULT_OUT = CLI_DEFAULT_OUT / "paper"
 BASE_SCENARIO = "paper"
-DEFAULT_FMU_DIR = Path("passive-arm-out/fmus")
 
 
 @dataclass(frozen=True)
@@ -312,16 +313,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
         "paper", help="run the paper's experiment with every controller and write "
                       "report.md", description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                        help=f"output folder (default {DEFAULT_OUT})")
-    parser.add_argument("--fmu-dir", "--fmus", dest="fmu_dir", type=Path,
-                        default=DEFAULT_FMU_DIR,
-                        help=f"FMU build folder, built when stale (default {DEFAULT_FMU_DIR})")
-    parser.add_argument("--set", dest="overrides", action="append", default=[],
-                        metavar="KEY=VALUE", help="override applied to every scenario")
-    parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
-                        help="shorten every run to SECONDS, events scaled (a quick look)")
-    parser.add_argument("--quiet", action="store_true", help="no progress output")
+    add_study_arguments(parser, DEFAULT_OUT)
     parser.add_argument("--animate", action="store_true", help="write arm.gif per run")
     parser.add_argument("--no-extras", dest="extras", action="store_false",
                         help="skip the scenarios beyond the paper")
