@@ -41,6 +41,20 @@ class Instance:
             values += self.slave.getInteger(self.integer_outputs)
         return values
 
+    def check_state_round_trip(self, continuation):
+        """Save the FMU state here, run ``continuation()`` (which steps on and returns what
+        to compare), then check that restoring the state, directly and after a serialize
+        round trip, repeats it exactly. Returns the first continuation's result."""
+        state = self.slave.getFMUstate()
+        serialized = self.slave.serializeFMUstate(state)
+        first = continuation()
+        self.slave.setFMUstate(state)
+        assert continuation() == first
+        self.slave.setFMUstate(self.slave.deSerializeFMUstate(serialized))
+        assert continuation() == first
+        self.slave.freeFMUstate(state)
+        return first
+
     def free(self):
         self.slave.terminate()
         # An exception inside the FMU leaves reference cycles through the model's Python

@@ -96,8 +96,6 @@ def test_fmu_state_round_trip_includes_hidden_state(fmu, unzipped):
     for k in range(300):
         inst.set(inputs(k))
         inst.slave.doStep(k * DT, DT)
-    state = inst.slave.getFMUstate()
-    serialized = inst.slave.serializeFMUstate(state)
 
     def continuation():
         rows = []
@@ -107,14 +105,9 @@ def test_fmu_state_round_trip_includes_hidden_state(fmu, unzipped):
             rows.append(inst.outputs())
         return rows
 
-    first = continuation()
+    first = inst.check_state_round_trip(continuation)
     speeds3 = np.array(first)[:, 5]
     assert np.any(speeds3 == 0.0) and np.any(speeds3 != 0.0)  # joint 3 sticks and slips
-    inst.slave.setFMUstate(state)
-    assert continuation() == first
-    inst.slave.setFMUstate(inst.slave.deSerializeFMUstate(serialized))
-    assert continuation() == first
-    inst.slave.freeFMUstate(state)
     inst.free()
 
 

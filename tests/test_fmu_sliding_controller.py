@@ -94,8 +94,6 @@ def test_fmu_state_round_trips_theta_and_supervisor(fmu, unzipped):
     for k in range(100):
         inst.set(_measurement(k))
         inst.slave.doStep(k * DT, DT)
-    state = inst.slave.getFMUstate()
-    serialized = inst.slave.serializeFMUstate(state)
 
     def continuation():
         rows = []
@@ -105,13 +103,8 @@ def test_fmu_state_round_trips_theta_and_supervisor(fmu, unzipped):
             rows.append(inst.outputs())
         return rows
 
-    first = continuation()
+    first = inst.check_state_round_trip(continuation)
     assert first[-1][7:12] != first[0][7:12]  # θ moved, so a lost θ would show
-    inst.slave.setFMUstate(state)
-    assert continuation() == first
-    inst.slave.setFMUstate(inst.slave.deSerializeFMUstate(serialized))
-    assert continuation() == first
-    inst.slave.freeFMUstate(state)
     inst.free()
 
 
