@@ -28,7 +28,7 @@ import math
 import warnings
 from typing import NamedTuple
 
-from plant.checks import positive
+from ..plant.checks import positive
 
 # python-control (with scipy) is imported by the functions that use it: importing it takes
 # ~1.5 s, which every process using the controller paid, although only the voltage output

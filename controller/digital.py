@@ -17,12 +17,12 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from controller.fuzzy import FuzzySystem
-from controller.nominal import NominalModel
-from controller.reference import SinusoidReference
-from controller.sliding import LAW_NAMES, PAPER_GAMMA, PAPER_THETA0, make_law
-from controller.supervisor import PointToPointSupervisor, brake_commands
-from plant.reduced import CouplingSingularityError
+from .fuzzy import FuzzySystem
+from .nominal import NominalModel
+from .reference import SinusoidReference
+from .sliding import LAW_NAMES, PAPER_GAMMA, PAPER_THETA0, make_law
+from .supervisor import PointToPointSupervisor, brake_commands
+from ..plant.reduced import CouplingSingularityError
 
 # Mode numbers: 1, 2, 3 track that joint's sinusoid; 0 runs the point-to-point supervisor.
 SUPERVISOR_MODE = 0

@@ -8,8 +8,8 @@ q̈_controlled = f̂ + b̂ τ1.
 
 from __future__ import annotations
 
-from plant.arm import ArmParameters, constants_of
-from plant.reduced import DEFAULT_MIN_COUPLING, reduced_model_of
+from ..plant.arm import ArmParameters, constants_of
+from ..plant.reduced import DEFAULT_MIN_COUPLING, reduced_model_of
 
 
 class NominalModel:

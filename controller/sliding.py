@@ -33,8 +33,8 @@ import math
 import operator
 from typing import NamedTuple
 
-from controller.fuzzy import FuzzySystem
-from plant.checks import non_negative, positive
+from .fuzzy import FuzzySystem
+from ..plant.checks import non_negative, positive
 
 LAW_NAMES = ("csmc", "boundary_layer", "afsc")
 

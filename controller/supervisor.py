@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from controller.reference import QuinticReference
+from .reference import QuinticReference
 
 # (brake2_cmd, brake3_cmd) for each controlled joint: 1 engaged, 0 released.
 BRAKES_FOR_JOINT = {3: (1.0, 0.0), 2: (0.0, 1.0), 1: (1.0, 1.0)}

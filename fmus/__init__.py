@@ -1,8 +1,3 @@
-"""FMI plumbing: the one framework, the model scripts under ``models/`` and their build."""
-
-# Every FMU ships a partial copy of this package (the framework alone) in its resources, and
-# a host process that loads an FMU before importing this package gets that copy as `fmus`.
-# Extending the search path keeps the rest of the installed package (the build) importable.
-from pkgutil import extend_path
-
-__path__ = extend_path(__path__, __name__)
+"""The FMUs: the framework every model's FMI class is built on (:mod:`.framework`, the only
+module importing pythonfmu besides the build), the models (:mod:`.models`) and their build
+(:mod:`.build`)."""

@@ -1,135 +1,232 @@
 """Build every passive-arm FMU from source.
 
-Each model lives in ``fmus/models/<name>/`` as ``fmu_<name>.py`` (the slave class, named as
-the model identifier), ``README.md`` (shipped as the FMU's documentation) and
-``reference.csv`` (its default experiment's result, compared against by the tests).
+Each model is a module ``fmus/models/<name>.py`` holding its FMU class (named as the model
+identifier), with ``<name>.md`` (shipped as the FMU's documentation) and ``<name>_ref.csv``
+(its default experiment's result, compared against by the tests) beside it.
 
-An FMU carries its own copy of everything it runs: the model script, this framework, the
-``plant`` and ``controller`` cores, and a ``requirements.txt`` of its runtime packages, so it
-needs nothing of this repository at run time. A build is skipped when the FMU exists and
-the hash of every source that goes into it is unchanged.
+An FMU carries its own copy of everything it runs: the ``plant`` and ``controller`` cores,
+the framework and its model module, under a package name unique to that FMU's sources
+(:func:`package_name`, e.g. ``passive_arm_fmu_PassiveArm_1f0c...``), plus pythonfmu (as
+pythonfmu's own builder embeds it) and a ``requirements.txt`` of its runtime packages. The
+copied code imports itself relatively, so two FMUs (of one build or of two), or one of ours
+beside anyone else's pythonfmu FMU, never share or shadow each other's modules in a host.
+
+A build is skipped when the FMU exists and the hash of every source that goes into it is
+unchanged. The up-to-date check reads and hashes files only: it imports no model (the model
+identifier is read from the module's syntax tree).
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
+import importlib
 import json
 import shutil
+import sys
 import tempfile
+import zipfile
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
+from xml.dom.minidom import parseString
+from xml.etree.ElementTree import tostring
 
-import controller
-import plant
-import pythonfmu
-from pythonfmu.builder import FmuBuilder, get_model_class
+from .. import controller, plant
 
-import fmus
-
-MODELS_DIR = Path(__file__).parent / "models"
-FRAMEWORK_FILES = (Path(fmus.__file__), Path(__file__).parent / "framework.py")
-CORE_PACKAGES = (Path(plant.__file__).parent, Path(controller.__file__).parent)
+FMUS_DIR = Path(__file__).parent
+MODELS_DIR = FMUS_DIR / "models"
 STAMP_FILE = "build-stamps.json"
+PACKAGE_PREFIX = "passive_arm_fmu"
+# Framework files every FMU carries, relative to fmus/.
+FRAMEWORK_FILES = ("__init__.py", "framework.py", "models/__init__.py")
+# Base classes of the framework a model class derives from (the model identifier is the
+# name of the one class of its module deriving from one of them).
+SLAVE_BASES = ("CoreSlave", "ActuatorSlave")
+
+
+@dataclass(frozen=True)
+class SourceTree:
+    """The folders an FMU's code is copied from: the cores and the FMU framework.
+
+    The default is the installed package; a test can build from a modified copy.
+    """
+
+    plant: Path
+    controller: Path
+    fmus: Path
+
+    @classmethod
+    def installed(cls) -> "SourceTree":
+        return cls(Path(plant.__path__[0]), Path(controller.__path__[0]), FMUS_DIR)
 
 
 @dataclass(frozen=True)
 class ModelSource:
-    """Where one model's sources are."""
+    """Where one model's sources are: its module and, beside it, its readme and reference."""
 
-    folder: Path
+    module: Path
 
     @property
-    def script(self) -> Path:
-        return self.folder / f"fmu_{self.folder.name}.py"
+    def name(self) -> str:
+        return self.module.stem
 
     @property
     def readme(self) -> Path:
-        return self.folder / "README.md"
+        return self.module.with_suffix(".md")
 
     @property
     def reference(self) -> Path:
-        return self.folder / "reference.csv"
+        return self.module.with_name(f"{self.name}_ref.csv")
 
     @property
     def model_identifier(self) -> str:
-        return _model_class(self.script).__name__
+        return model_identifier(self.module)
+
+
+def model_identifier(module: Path) -> str:
+    """The name of the module's one class deriving from a framework slave class, read from
+    its syntax tree (nothing is imported)."""
+    tree = ast.parse(Path(module).read_text(), filename=str(module))
+    names = [node.name for node in tree.body if isinstance(node, ast.ClassDef)
+             and any((getattr(base, "id", None) or getattr(base, "attr", None))
+                     in SLAVE_BASES for base in node.bases)]
+    if len(names) != 1:
+        raise ValueError(f"{module}: expected one class deriving from {SLAVE_BASES}, "
+                         f"found {names or 'none'}")
+    return names[0]
 
 
 def discover_models(models_dir: Path = MODELS_DIR) -> list[ModelSource]:
-    """All models under ``models_dir``, sorted by folder name."""
-    return [ModelSource(f) for f in sorted(models_dir.iterdir())
-            if (f / f"fmu_{f.name}.py").is_file()]
+    """All models under ``models_dir``, sorted by module name."""
+    return [ModelSource(p) for p in sorted(Path(models_dir).glob("*.py"))
+            if p.name != "__init__.py"]
 
 
-def _model_class(script: Path):
-    import sys
-
-    if str(script.parent) not in sys.path:
-        sys.path.insert(0, str(script.parent))
-    return get_model_class(script)
+def _core_files(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.rglob("*.py") if "__pycache__" not in p.parts)
 
 
-def _source_files(model: ModelSource) -> list[Path]:
-    files = [model.script, *FRAMEWORK_FILES]
-    if model.readme.is_file():
-        files.append(model.readme)
-    for package in CORE_PACKAGES:
-        files.extend(sorted(p for p in package.rglob("*")
-                            if p.is_file() and "__pycache__" not in p.parts))
+def _copied_files(model: ModelSource, tree: SourceTree) -> list[tuple[Path, str]]:
+    """(source file, path inside the FMU's package) of every file of the model's copy."""
+    files = [(tree.fmus / name, f"fmus/{name}") for name in FRAMEWORK_FILES]
+    files.append((model.module, f"fmus/models/{model.name}.py"))
+    for folder, prefix in ((tree.plant, "plant"), (tree.controller, "controller")):
+        files.extend((p, f"{prefix}/{p.relative_to(folder).as_posix()}")
+                     for p in _core_files(folder))
     return files
 
 
-def source_hash(model: ModelSource) -> str:
-    """SHA-256 over every file that goes into the model's FMU and the pythonfmu version."""
-    digest = hashlib.sha256(pythonfmu.__version__.encode())
-    for path in _source_files(model):
-        digest.update(path.name.encode())
+def source_hash(model: ModelSource, tree: SourceTree | None = None) -> str:
+    """SHA-256 over every file that goes into the model's FMU, this build procedure and the
+    pythonfmu version."""
+    tree = tree or SourceTree.installed()
+    digest = hashlib.sha256(metadata.version("pythonfmu").encode())
+    digest.update(Path(__file__).read_bytes())
+    for path, arcname in _copied_files(model, tree):
+        digest.update(arcname.encode())
         digest.update(path.read_bytes())
+    if model.readme.is_file():
+        digest.update(model.readme.read_bytes())
     return digest.hexdigest()
 
 
-def _ignore_caches(_folder, names):
-    return [n for n in names if n == "__pycache__" or n.endswith(".pyc")]
+def package_name(identifier: str, digest: str) -> str:
+    """The import name of an FMU's copy of the code: unique to the model and its sources."""
+    return f"{PACKAGE_PREFIX}_{identifier}_{digest[:16]}"
 
 
-def build_fmu(model: ModelSource, out_dir: Path) -> Path:
+def entry_module(package: str) -> str:
+    """The module an FMU's ``slavemodule.txt`` names (beside its package)."""
+    return f"{package}_slave"
+
+
+def _stage(model: ModelSource, tree: SourceTree, resources: Path, package: str) -> None:
+    root = resources / package
+    for source, arcname in _copied_files(model, tree):
+        target = root / arcname
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(source, target)
+    (root / "__init__.py").write_text(
+        f'"""passive-arm code of the {model.model_identifier} FMU: a relocatable copy of '
+        'passive_arm.plant, passive_arm.controller and the FMU framework."""\n')
+    # pythonfmu's wrapper reads resources/<slavemodule>.py, imports it as a top-level module
+    # and takes the model class from it: a module naming the class in the copy.
+    (resources / f"{entry_module(package)}.py").write_text(
+        f'"""The module pythonfmu loads for the {model.model_identifier} FMU; its code is the '
+        f'package {package}."""\n\n'
+        f"from {package}.fmus.framework import hold_entry_namespace\n"
+        f"from {package}.fmus.models.{model.name} import {model.model_identifier}  # noqa: F401\n"
+        "\nhold_entry_namespace(globals())\n")
+    import pythonfmu
+
+    embedded = resources / "pythonfmu"
+    embedded.mkdir()
+    for source in Path(pythonfmu.__file__).parent.glob("*.py"):
+        shutil.copy2(source, embedded / source.name)
+
+
+def _describe(resources: Path, package: str, identifier: str) -> tuple[bytes, str]:
+    """modelDescription.xml and requirements.txt of the staged model, from its own class
+    (imported from the staging folder, then forgotten again)."""
+    import pythonfmu  # noqa: F401 - the installed one, not the copy in the staging folder
+
+    entry = entry_module(package)
+    sys.path.insert(0, str(resources))
+    try:
+        model_class = getattr(importlib.import_module(entry), identifier)
+        instance = model_class(instance_name="dummyInstance", resources=str(resources))
+        xml = instance.to_xml()
+        requirements = "\n".join(model_class.runtime_requirements) + "\n"
+    finally:
+        sys.path.remove(str(resources))
+        for name in [n for n in sys.modules
+                     if n in (package, entry) or n.startswith(package + ".")]:
+            del sys.modules[name]
+    return parseString(tostring(xml, "UTF-8")).toprettyxml(encoding="UTF-8"), requirements
+
+
+def _wrapper_binaries() -> list[tuple[Path, str]]:
+    """pythonfmu's prebuilt FMI wrapper libraries: (file, platform folder)."""
+    import pythonfmu
+
+    root = Path(pythonfmu.__file__).parent / "resources" / "binaries"
+    return [(p, p.parent.relative_to(root).as_posix()) for p in sorted(root.rglob("*"))
+            if p.suffix in (".so", ".dll", ".dylib")]
+
+
+def build_fmu(model: ModelSource, out_dir: Path, tree: SourceTree | None = None) -> Path:
     """Build one model's FMU into ``out_dir`` (always), returning its path."""
+    tree = tree or SourceTree.installed()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    model_class = _model_class(model.script)
+    identifier = model.model_identifier
+    package = package_name(identifier, source_hash(model, tree))
     with tempfile.TemporaryDirectory(prefix="passive_arm_build_") as staging:
-        staging = Path(staging)
-        framework = staging / "fmus"
-        framework.mkdir()
-        for path in FRAMEWORK_FILES:
-            shutil.copy2(path, framework / path.name)
-        project_files = [framework]
-        for package in CORE_PACKAGES:
-            shutil.copytree(package, staging / package.name, ignore=_ignore_caches)
-            project_files.append(staging / package.name)
-        requirements = staging / "requirements.txt"
-        requirements.write_text("\n".join(model_class.runtime_requirements) + "\n")
-        project_files.append(requirements)
-        documentation = None
-        if model.readme.is_file():
-            documentation = staging / "documentation"
-            documentation.mkdir()
-            shutil.copy2(model.readme, documentation / "README.md")
-        # Built to a temporary name and renamed, so an interrupted build leaves no
+        resources = Path(staging) / "resources"
+        _stage(model, tree, resources, package)
+        description, requirements = _describe(resources, package, identifier)
+        (resources / "requirements.txt").write_text(requirements)
+        (resources / "slavemodule.txt").write_text(entry_module(package))
+        target = out_dir / f"{identifier}.fmu"
+        # Written to a temporary name and renamed, so an interrupted build leaves no
         # half-written FMU behind.
-        target = out_dir / f"{model_class.__name__}.fmu"
-        partial = out_dir / f".{model_class.__name__}.fmu.partial"
-        built = FmuBuilder.build_FMU(model.script, dest=staging / "out",
-                                     project_files=project_files,
-                                     documentation_folder=documentation,
-                                     canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-        shutil.copy2(built, partial)
+        partial = out_dir / f".{identifier}.fmu.partial"
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("modelDescription.xml", description)
+            for path in sorted(resources.rglob("*")):
+                if path.is_file() and "__pycache__" not in path.parts:
+                    archive.write(path, f"resources/{path.relative_to(resources).as_posix()}")
+            for library, platform in _wrapper_binaries():
+                archive.write(library, f"binaries/{platform}/{identifier}{library.suffix}")
+            if model.readme.is_file():
+                archive.write(model.readme, "documentation/README.md")
         partial.replace(target)
     return target
 
 
-def build_all(out_dir: Path, force: bool = False, names: list[str] | None = None
-              ) -> dict[str, Path]:
+def build_all(out_dir: Path, force: bool = False, names: list[str] | None = None,
+              tree: SourceTree | None = None) -> dict[str, Path]:
     """Build every model (or those named) whose sources changed since the last build.
 
     Returns
@@ -137,11 +234,12 @@ def build_all(out_dir: Path, force: bool = False, names: list[str] | None = None
     dict
         Model identifier -> FMU path, for every model asked for.
     """
+    tree = tree or SourceTree.installed()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     stamp_path = out_dir / STAMP_FILE
     stamps = json.loads(stamp_path.read_text()) if stamp_path.is_file() else {}
-    models = {m.model_identifier: m for m in discover_models()}
+    models = {m.model_identifier: m for m in discover_models(tree.fmus / "models")}
     if names is not None:
         unknown = sorted(set(names) - set(models))
         if unknown:
@@ -150,28 +248,12 @@ def build_all(out_dir: Path, force: bool = False, names: list[str] | None = None
     paths = {}
     for name, model in models.items():
         target = out_dir / f"{name}.fmu"
-        digest = source_hash(model)
+        digest = source_hash(model, tree)
         if force or stamps.get(name) != digest or not target.is_file():
-            build_fmu(model, out_dir)
+            build_fmu(model, out_dir, tree)
             stamps[name] = digest
             partial = stamp_path.with_suffix(".partial")
             partial.write_text(json.dumps(stamps, indent=1, sort_keys=True))
             partial.replace(stamp_path)
         paths[name] = target
     return paths
-
-
-def main(argv: list[str] | None = None) -> int:
-    import argparse
-
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("passive-arm-out/fmus"))
-    parser.add_argument("--force", action="store_true")
-    args = parser.parse_args(argv)
-    for name, path in build_all(args.out, force=args.force).items():
-        print(f"{name}: {path}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -69,6 +69,18 @@ UNIT_DEFINITIONS: dict[str, dict[str, float]] = {
 }
 
 
+def hold_entry_namespace(namespace: dict) -> None:
+    """Take one reference to the namespace of an FMU's entry module; its last line calls this.
+
+    pythonfmu 0.7.0's wrapper, on every fmi2Instantiate, reads the entry module's file, runs
+    it again in the module's namespace to find the model class, and then releases that
+    namespace once (a reference it borrowed, never took). Run by the same code, this call
+    takes the reference the wrapper will drop, so the namespace stays alive however many
+    instances are made (without it the second instantiation of an FMU crashes the host).
+    """
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(namespace))
+
+
 @dataclass(frozen=True)
 class Variable:
     """One FMI scalar variable of a model.

@@ -27,14 +27,14 @@ DEFAULT_FMU_DIR = DEFAULT_OUT / "fmus"
 # (subcommand, module whose add_parser(subparsers) adds it, help). A module may add several
 # subcommands; one not written yet is left out, so the subcommands can land in any order.
 COMMAND_MODULES = (
-    ("paper", "orchestration.paper", "run the paper's experiment with every controller and "
+    ("paper", "passive_arm.studies.paper", "run the paper's experiment with every controller and "
                                      "write report.md"),
-    ("actuators", "orchestration.actuators", "run CSMC and AFSC with every actuator model "
+    ("actuators", "passive_arm.studies.actuators", "run CSMC and AFSC with every actuator model "
                                              "and write a comparison report.md"),
-    ("sweep", "orchestration.sweep", "run a parameter sweep / Monte Carlo study on Dask"),
-    ("export-ssp", "orchestration.interop", "export a scenario as an SSP 1.0 archive"),
-    ("export-fmu", "orchestration.interop", "export a scenario's closed loop as one FMU"),
-    ("bench", "orchestration.bench", "measure the co-simulation's speed and memory"),
+    ("sweep", "passive_arm.studies.sweep", "run a parameter sweep / Monte Carlo study on Dask"),
+    ("export-ssp", "passive_arm.interop.export", "export a scenario as an SSP 1.0 archive"),
+    ("export-fmu", "passive_arm.interop.export", "export a scenario's closed loop as one FMU"),
+    ("bench", "passive_arm.devtools.bench", "measure the co-simulation's speed and memory"),
 )
 
 EXIT_FAILED_RUN = 1
@@ -73,7 +73,7 @@ def _add_build(subparsers) -> None:
 
 
 def _build(args) -> int:
-    from fmus.build import build_all
+    from passive_arm.fmus.build import build_all
 
     for name, path in build_all(args.out, force=args.force).items():
         print(f"{name}: {path}")
@@ -110,10 +110,10 @@ def _optional(module_name: str):
 def result_writers(animate: bool = False) -> list:
     """The writers ``run`` adds after results.csv and run.json: metrics.json, the
     figures and (with ``animate``) arm.gif, from the modules that provide them."""
-    from orchestration.results import write_whole
+    from passive_arm.engine.results import write_whole
 
     writers = []
-    metrics = _optional("orchestration.metrics")
+    metrics = _optional("passive_arm.reporting.metrics")
     if metrics is not None:
         def write_metrics(result, out_dir):
             if len(result.time) == 0:
@@ -126,13 +126,13 @@ def result_writers(animate: bool = False) -> list:
             write_whole(Path(out_dir) / "metrics.json",
                         json.dumps(values, indent=1, default=str))
         writers.append(write_metrics)
-    plots = _optional("orchestration.plots")
+    plots = _optional("passive_arm.reporting.plots")
     if plots is not None:
         def write_figures(result, out_dir):
             if len(result.time) > 1:
                 plots.write_figures(result, out_dir)
         writers.append(write_figures)
-    animation = _optional("orchestration.animation") if animate else None
+    animation = _optional("passive_arm.reporting.animation") if animate else None
     if animation is not None:
         def write_animation(result, out_dir):
             if len(result.time) > 1:
@@ -142,9 +142,9 @@ def result_writers(animate: bool = False) -> list:
 
 
 def _run(args) -> int:
-    from orchestration.master import run
-    from orchestration.results import write_run
-    from orchestration.scenario import load_scenario
+    from passive_arm.engine.master import run
+    from passive_arm.engine.results import write_run
+    from passive_arm.engine.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.overrides)
     out_dir = args.out if args.out is not None else DEFAULT_OUT / scenario.name
@@ -178,9 +178,9 @@ def _first_sentence(text: str, width: int = 110) -> str:
 
 
 def _list(args) -> int:
-    from fmus.build import build_all
-    from orchestration.fmi import model_description, unit_of
-    from orchestration.scenario import (ACTUATOR_DIR, SCENARIO_DIR, ScenarioError,
+    from passive_arm.fmus.build import build_all
+    from passive_arm.engine.fmi import model_description, unit_of
+    from passive_arm.engine.scenario import (ACTUATOR_DIR, SCENARIO_DIR, ScenarioError,
                                         load_scenario, read_toml)
 
     print(f"Scenarios ({SCENARIO_DIR}):")

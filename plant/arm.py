@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from plant.checks import non_negative, positive
+from .checks import non_negative, positive
 
 
 @dataclass(frozen=True)

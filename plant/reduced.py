@@ -21,7 +21,7 @@ holds for them.
 
 from __future__ import annotations
 
-from plant.arm import ArmParameters, constants_of, dynamics_terms
+from .arm import ArmParameters, constants_of, dynamics_terms
 
 DEFAULT_MIN_COUPLING = 1e-3
 """Smallest accepted |coupling inertia| (kg·m2); 1e-3 is within 0.03° of the paper arm's

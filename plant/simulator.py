@@ -27,10 +27,10 @@ from __future__ import annotations
 
 import math
 
-from plant.arm import (ArmParameters, arm_constants, dynamics_terms, joint_positions,
+from .arm import (ArmParameters, arm_constants, dynamics_terms, joint_positions,
                        kinetic_energy_of, potential_energy_of)
-from plant.constrained import constrained_accelerations, locking_velocities
-from plant.disturbance import Friction, HighFrequencyTorque, RandomTorque, Uncertainty
+from .constrained import constrained_accelerations, locking_velocities
+from .disturbance import Friction, HighFrequencyTorque, RandomTorque, Uncertainty
 
 MAX_EVENTS_PER_STEP = 50
 """Brake events handled inside one internal step before the rest is integrated as is."""

@@ -5,9 +5,9 @@ import textwrap
 
 import pytest
 
-from master_toys import build_toys
-from orchestration.cli import build_parser, main
-from orchestration.results import read_results_csv
+from support.toys import build_toys
+from passive_arm.cli import build_parser, main
+from passive_arm.engine.results import read_results_csv
 
 
 @pytest.fixture(scope="module")
@@ -110,7 +110,7 @@ def test_list_and_build(in_tmp, capsys):
 def test_each_subcommand_module_registers_its_own_name():
     from importlib.util import find_spec
 
-    from orchestration.cli import COMMAND_MODULES
+    from passive_arm.cli import COMMAND_MODULES
 
     def choices(parser):
         return parser._subparsers._group_actions[0].choices

@@ -41,9 +41,9 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
-from plant.actuators.base import Actuator
-from plant.checks import positive
-from plant.actuators.motor import RE40_HD160, MotorParameters
+from .base import Actuator
+from ..checks import positive
+from .motor import RE40_HD160, MotorParameters
 
 
 class DCMotor(Actuator):

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from plant.actuators.base import Actuator
-from plant.checks import positive
+from .base import Actuator
+from ..checks import positive
 
 
 class IdealActuator(Actuator):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from plant.checks import non_negative, positive
+from ..checks import non_negative, positive
 
 
 @dataclass(frozen=True)

@@ -20,9 +20,9 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from plant.actuators.base import Actuator
-from plant.checks import positive
-from plant.actuators.motor import RE40_HD160, MotorParameters
+from .base import Actuator
+from ..checks import positive
+from .motor import RE40_HD160, MotorParameters
 
 
 class TorqueLoopActuator(Actuator):

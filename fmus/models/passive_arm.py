@@ -1,0 +1,112 @@
+"""PassiveArm FMU: the three-link passive arm with brakes (plant.simulator)."""
+
+import math
+
+from pythonfmu import DefaultExperiment
+
+from ..framework import CoreSlave, input, output, parameter
+from ...plant.arm import ARM_PARAMETER_INFO, ArmParameters
+from ...plant.simulator import PassiveArmSimulator
+
+ARM = ArmParameters()
+
+
+class PassiveArm(CoreSlave):
+    description = ("Three-link planar passive arm of the paper (massless links, point masses "
+                   "at joints 2, 3 and the tip), actuated at joint 1, brakes with stick-slip "
+                   "at joints 2 and 3, RK4 inside each step")
+    # 2 s of joint 2 braked and link 3 swung through the coupling by the input's 2 N·m.
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=0.01)
+    variables = (
+        *(parameter(name, getattr(ARM, name), *ARM_PARAMETER_INFO[name])
+          for name in ARM_PARAMETER_INFO),
+        parameter("q1_0", 0.0, "rad", "initial angle of link 1 (absolute)"),
+        parameter("q2_0", 0.0, "rad", "initial angle of joint 2 (relative)"),
+        parameter("q3_0", 0.0, "rad", "initial angle of joint 3 (relative)"),
+        parameter("qd1_0", 0.0, "rad/s", "initial speed of joint 1"),
+        parameter("qd2_0", 0.0, "rad/s", "initial speed of joint 2"),
+        parameter("qd3_0", 0.0, "rad/s", "initial speed of joint 3"),
+        parameter("brake2_capacity", 0.0, "N.m", "holding torque of brake 2 at command 1; "
+                  "0: ideal brake that never slips"),
+        parameter("brake3_capacity", 0.0, "N.m", "holding torque of brake 3 at command 1; "
+                  "0: ideal brake that never slips"),
+        parameter("f_uncertainty", 0.0, "1",
+                  "c scaled by 1 + f_uncertainty sin(2 pi t / uncertainty_period) (eq. 5.2)"),
+        parameter("b_uncertainty", 0.0, "1",
+                  "tau1 scaled by 1 + b_uncertainty sin(2 pi t / uncertainty_period) "
+                  "(eq. 5.3)"),
+        parameter("uncertainty_period", 3.0, "s", "period of the uncertainty sinusoid"),
+        parameter("friction_viscous", 0.0, "N.m.s/rad", "viscous friction on every joint"),
+        parameter("friction_coulomb", 0.0, "N.m", "Coulomb friction on every joint "
+                  "(smoothed: tanh(qd / friction_smoothing_speed))"),
+        parameter("friction_smoothing_speed", 0.01, "rad/s",
+                  "speed over which the Coulomb friction changes sign"),
+        parameter("disturbance_std", 0.0, "N.m", "standard deviation of the random torque "
+                  "on joint 1, one normal draw per internal step"),
+        parameter("disturbance_seed", 0, None, "seed of the random torque", integer=True),
+        parameter("hf_disturbance_amplitude", 0.0, "N.m",
+                  "amplitude of the sinusoidal torque on joint 1"),
+        parameter("hf_disturbance_frequency", 25.0, "Hz",
+                  "frequency of the sinusoidal torque on joint 1"),
+        parameter("internal_step", 1e-3, "s", "RK4 step, <= the communication step"),
+        input("tau1", 2.0, "N.m", "actuator torque at joint 1"),
+        input("brake2", 1.0, "1", "brake 2 command, 0 released .. 1 engaged"),
+        input("brake3", 0.0, "1", "brake 3 command, 0 released .. 1 engaged"),
+        input("payload_mass", 0.0, "kg", "payload added to the end-effector mass m3"),
+        output("q1", "rad", "angle of link 1 (absolute)"),
+        output("q2", "rad", "angle of joint 2 (relative)"),
+        output("q3", "rad", "angle of joint 3 (relative)"),
+        output("qd1", "rad/s", "speed of joint 1"),
+        output("qd2", "rad/s", "speed of joint 2"),
+        output("qd3", "rad/s", "speed of joint 3"),
+        output("qdd1", "rad/s2", "acceleration of joint 1 at the end of the step"),
+        output("qdd2", "rad/s2", "acceleration of joint 2 at the end of the step"),
+        output("qdd3", "rad/s2", "acceleration of joint 3 at the end of the step"),
+        output("brake2_torque", "N.m", "torque of brake 2 on joint 2: reaction when locked, "
+               "kinetic when slipping, 0 when released"),
+        output("brake3_torque", "N.m", "torque of brake 3 on joint 3: reaction when locked, "
+               "kinetic when slipping, 0 when released"),
+        output("x_tip", "m", "tip position, x"),
+        output("y_tip", "m", "tip position, y (up when inclination = pi/2)"),
+        output("energy", "J", "kinetic plus potential energy, payload included"),
+    )
+
+    def _capacity(self, name):
+        value = getattr(self, name)
+        if value < 0.0:
+            raise ValueError(f"{self.modelName}: parameter {name} = {value!r} must be >= 0 "
+                             "(0: ideal brake)")
+        return math.inf if value == 0.0 else value
+
+    def create_core(self):
+        arm = ArmParameters(**{name: getattr(self, name) for name in ARM_PARAMETER_INFO})
+        self.core = PassiveArmSimulator(
+            arm, brake2_capacity=self._capacity("brake2_capacity"),
+            brake3_capacity=self._capacity("brake3_capacity"),
+            f_uncertainty=self.f_uncertainty, b_uncertainty=self.b_uncertainty,
+            uncertainty_period=self.uncertainty_period,
+            friction_viscous=self.friction_viscous, friction_coulomb=self.friction_coulomb,
+            friction_smoothing_speed=self.friction_smoothing_speed,
+            disturbance_std=self.disturbance_std, disturbance_seed=self.disturbance_seed,
+            hf_disturbance_amplitude=self.hf_disturbance_amplitude,
+            hf_disturbance_frequency=self.hf_disturbance_frequency,
+            internal_step=self.internal_step)
+        self.core.reset((self.q1_0, self.q2_0, self.q3_0),
+                        (self.qd1_0, self.qd2_0, self.qd3_0))
+        # Outputs exact at initialisation: the engaged brakes lock, nothing moves.
+        self.core.initialize(self.start_time, self.tau1, self.brake2, self.brake3,
+                             self.payload_mass)
+
+    def step_core(self, t, dt):
+        self.core.step(t, dt, self.tau1, self.brake2, self.brake3, self.payload_mass)
+        self.update_outputs()
+
+    def update_outputs(self):
+        core = self.core
+        self.q1, self.q2, self.q3 = core.q
+        self.qd1, self.qd2, self.qd3 = core.qd
+        self.qdd1, self.qdd2, self.qdd3 = core.qdd
+        self.brake2_torque = core.brake2_torque
+        self.brake3_torque = core.brake3_torque
+        self.x_tip, self.y_tip = core.tip
+        self.energy = core.energy

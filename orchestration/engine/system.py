@@ -1,0 +1,135 @@
+"""A scenario's system checked against its FMUs: where each FMU is, and whether every
+name and causality the scenario uses exists in the FMU's model description.
+
+Everything here runs before any FMU is instantiated, so a bad scenario costs no step.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from passive_arm.engine.fmi import model_description
+from passive_arm.engine.scenario import Scenario, ScenarioError
+
+SETTABLE = ("parameter", "input")
+VALUE_TYPES = ("Real", "Integer", "Boolean")
+
+
+def resolve_fmus(scenario: Scenario, fmu_dir, build: bool = True) -> dict[str, Path]:
+    """Component name -> FMU file.
+
+    A component's ``fmu`` is a path to a ``.fmu`` or a model identifier looked up as
+    ``<fmu_dir>/<identifier>.fmu``. With ``build``, the identifiers that are models of
+    this repository are (re)built into ``fmu_dir`` first when missing or outdated
+    (``fmus.build.build_all``, fast when nothing changed).
+    """
+    fmu_dir = Path(fmu_dir)
+    identifiers = sorted({c.fmu for c in scenario.components.values()
+                          if not c.fmu.endswith(".fmu")})
+    if build and identifiers:
+        from passive_arm.fmus.build import build_all, discover_models
+
+        known = {m.model_identifier for m in discover_models()}
+        wanted = [name for name in identifiers if name in known]
+        if wanted:
+            build_all(fmu_dir, names=wanted)
+    paths = {}
+    for name, component in scenario.components.items():
+        path = (Path(component.fmu) if component.fmu.endswith(".fmu")
+                else fmu_dir / f"{component.fmu}.fmu")
+        if not path.is_file():
+            available = sorted(p.stem for p in fmu_dir.glob("*.fmu")) \
+                if fmu_dir.is_dir() else []
+            raise ScenarioError(f"component {name}: FMU {component.fmu!r} not found "
+                                f"({path}); FMUs in {fmu_dir}: {available}")
+        paths[name] = path
+    return paths
+
+
+def _variable(variables: dict, component: str, name: str, what: str):
+    if name not in variables[component]:
+        raise ScenarioError(f"{what}: component {component} has no variable {name!r}")
+    return variables[component][name]
+
+
+def _check_value(variable, value, where: str) -> None:
+    if variable.type not in VALUE_TYPES:
+        raise ScenarioError(f"{where}: {variable.name} is a {variable.type} variable; only "
+                            f"{VALUE_TYPES} can be set")
+    if variable.type == "Integer" and (isinstance(value, bool) or value != int(value)):
+        raise ScenarioError(f"{where} = {value!r}: {variable.name} is an Integer variable")
+    if variable.type == "Boolean" and not isinstance(value, bool) and value not in (0, 1):
+        raise ScenarioError(f"{where} = {value!r}: {variable.name} is a Boolean variable")
+
+
+def check_against_fmus(scenario: Scenario, paths: dict[str, Path]) -> dict[str, dict]:
+    """Check every variable the scenario names against the FMUs.
+
+    Returns
+    -------
+    dict
+        Component name -> {variable name -> fmpy ScalarVariable}.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown variable, a connection from a non-output or into a non-input, a
+        non-Real connection, a value set on an output, an event on a non-input.
+    """
+    variables = {name: {v.name: v for v in model_description(path).modelVariables}
+                 for name, path in paths.items()}
+    connected = {(c.target, c.target_variable): c for c in scenario.connections}
+    for name, component in scenario.components.items():
+        for table in ("parameters", "start"):
+            for var_name, value in getattr(component, table).items():
+                where = f"components.{name}.{table}.{var_name}"
+                variable = _variable(variables, name, var_name, where)
+                if variable.causality not in SETTABLE:
+                    raise ScenarioError(f"{where}: {var_name} is an {variable.causality}, "
+                                        "not a parameter or input")
+                if (name, var_name) in connected:
+                    raise ScenarioError(f"{where}: input {name}.{var_name} is connected "
+                                        f"({connected[name, var_name]}), a start value "
+                                        "would be overwritten")
+                _check_value(variable, value, where)
+    for connection in scenario.connections:
+        where = f"connection {connection}"
+        source = _variable(variables, connection.source, connection.source_variable, where)
+        target = _variable(variables, connection.target, connection.target_variable, where)
+        if source.causality != "output":
+            raise ScenarioError(f"{where}: source {connection.source}."
+                                f"{connection.source_variable} is an {source.causality}, "
+                                "not an output")
+        if target.causality != "input":
+            raise ScenarioError(f"{where}: target {connection.target}."
+                                f"{connection.target_variable} is an {target.causality}, "
+                                "not an input")
+        if source.type != "Real" or target.type != "Real":
+            raise ScenarioError(f"{where}: only Real variables can be connected "
+                                f"({source.type} -> {target.type})")
+    for event in scenario.events:
+        for endpoint, value in event.values.items():
+            component, _, var_name = endpoint.partition(".")
+            where = f"event at t = {event.time} s: {endpoint}"
+            variable = _variable(variables, component, var_name, where)
+            if variable.causality != "input":
+                raise ScenarioError(f"{where}: {var_name} is an {variable.causality}; events "
+                                    "set inputs only")
+            _check_value(variable, value, where)
+    for endpoint in scenario.record or ():
+        component, _, var_name = endpoint.partition(".")
+        variable = _variable(variables, component, var_name, f"experiment.record {endpoint}")
+        if variable.type not in VALUE_TYPES:
+            raise ScenarioError(f"experiment.record {endpoint}: a {variable.type} variable "
+                                "cannot be recorded")
+    return variables
+
+
+def recorded_signals(scenario: Scenario, variables: dict[str, dict]) -> list[str]:
+    """The signals a run records: ``experiment.record`` or every output of every
+    component (declaration order, then model-description order)."""
+    if scenario.record is not None:
+        return list(scenario.record)
+    return [f"{name}.{v.name}" for name in scenario.components
+            for v in variables[name].values()
+            if v.causality == "output" and v.type in VALUE_TYPES]

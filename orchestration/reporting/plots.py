@@ -1,0 +1,236 @@
+"""Figures of runs in the paper's form, and overlays of several controllers.
+
+For one run (:func:`write_figures`): tracking of the controlled joint (paper figs 5, 9),
+input torque (6, 11), sliding surface (7, 12), tracking error (8, 13), the fuzzy output
+centres θ (10, AFSC only) and the internal joint 1 (and joint 2), which the paper never
+shows. For several runs (:func:`write_overlays`): the same quantities, one line per
+controller on one axis, plus a short zoom of the torque where chattering is visible.
+
+Matplotlib's object API with the Agg canvas: no pyplot state, no display needed. Every
+file is written whole, then renamed. Event times are drawn as dashed vertical lines.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from passive_arm.reporting.metrics import controlled_joint, event_times
+
+FIGSIZE_IN = (8.0, 3.6)
+DPI = 110
+TORQUE_ZOOM_S = 0.5
+THETA_NAMES = ("NL", "N", "Z", "P", "PL")
+THETA_SIGNALS = tuple(f"controller.theta_{i}" for i in range(1, 6))
+LOG_FLOOR = 1e-8
+
+
+def _get(result, name, default=None):
+    if isinstance(result, dict):
+        return result.get(name, default)
+    return getattr(result, name, default)
+
+
+def save_figure(fig: Figure, path: Path) -> Path:
+    """Render a figure to PNG, written whole (temporary name, then renamed)."""
+    FigureCanvasAgg(fig)
+    partial = path.with_name(f".{path.name}.partial")
+    fig.savefig(partial, format="png", dpi=DPI)
+    partial.replace(path)
+    return path
+
+
+def _new_axes(title, ylabel):
+    fig = Figure(figsize=FIGSIZE_IN, layout="constrained")
+    ax = fig.add_subplot()
+    ax.set_title(title, fontsize=10)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    return fig, ax
+
+
+def _mark_events(ax, times):
+    for t in times:
+        ax.axvline(t, color="0.4", linestyle="--", linewidth=0.8)
+
+
+def _title_suffix(result):
+    status = _get(result, "status", "ok")
+    return "" if status == "ok" else f" [run {status} at t = {_get(result, 'time')[-1]:.3g} s]"
+
+
+def _has(signals, *names):
+    return all(n in signals for n in names)
+
+
+def _is_adaptive(signals):
+    if not _has(signals, *THETA_SIGNALS):
+        return False
+    return any(np.any(np.asarray(signals[n]) != 0.0) for n in THETA_SIGNALS)
+
+
+def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
+    """Write one run's figures as PNG into ``out_dir``.
+
+    Parameters
+    ----------
+    result : RunResult or mapping
+        ``time``, ``signals`` and optionally ``status``, ``scenario``.
+    out_dir : path
+        Folder to write into (created).
+    label : str, optional
+        Controller name for the titles (default: the scenario's experiment name).
+
+    Returns
+    -------
+    list of Path
+        The files written; figures whose signals were not recorded are skipped.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    scenario = _get(result, "scenario")
+    if label is None:
+        label = ((scenario or {}).get("experiment", {}).get("name", "run")
+                 if isinstance(scenario, dict) else "run")
+    t = np.asarray(_get(result, "time"), dtype=float)
+    sig = _get(result, "signals")
+    joint = controlled_joint(scenario)
+    events = event_times(scenario)
+    suffix = _title_suffix(result)
+    written = []
+
+    def single(fname, title, ylabel, curves, drawstyle="default"):
+        fig, ax = _new_axes(f"{title}, {label}{suffix}", ylabel)
+        for name, legend, style in curves:
+            ax.plot(t, np.asarray(sig[name], float), style, linewidth=0.8, label=legend,
+                    drawstyle=drawstyle)
+        _mark_events(ax, events)
+        if len(curves) > 1:
+            ax.legend(fontsize=8, loc="best")
+        written.append(save_figure(fig, out_dir / fname))
+
+    q_name = f"plant.q{joint}"
+    params = ((scenario or {}).get("components", {}).get("controller", {})
+              .get("parameters", {})) if isinstance(scenario, dict) else {}
+    point_to_point = int(params.get("mode", 3)) == 0
+    if point_to_point and _has(sig, "plant.q1", "plant.q2", "plant.q3"):
+        fig, ax = _new_axes(f"Point-to-point: joints, targets (dotted) and the reference of "
+                            f"the joint being positioned, {label}{suffix}", "angle (rad)")
+        for i in (1, 2, 3):
+            line, = ax.plot(t, sig[f"plant.q{i}"], linewidth=0.9, label=f"q{i}")
+            ax.axhline(float(params.get(f"target_q{i}", 0.0)), color=line.get_color(),
+                       linestyle=":", linewidth=0.9)
+        if "controller.q_ref" in sig:
+            ax.plot(t, sig["controller.q_ref"], "k--", linewidth=0.7, label="q_ref")
+        ax.legend(fontsize=8, loc="best")
+        written.append(save_figure(fig, out_dir / "tracking.png"))
+    elif _has(sig, q_name, "controller.q_ref"):
+        single("tracking.png", f"Tracking of joint {joint}", "angle (rad)",
+               [(q_name, f"q{joint}", "-"), ("controller.q_ref", "q_ref", "--")])
+    if _has(sig, "controller.tau1_cmd"):
+        single("torque.png", "Input torque", "τ1 (N·m)",
+               [("controller.tau1_cmd", "tau1_cmd", "-")], drawstyle="steps-post")
+    if _has(sig, "controller.S"):
+        single("sliding_surface.png", "Sliding surface S = ė + λe", "S (rad/s)",
+               [("controller.S", "S", "-")])
+    if _has(sig, "controller.e"):
+        single("tracking_error.png", f"Tracking error e = q{joint} - q_ref", "e (rad)",
+               [("controller.e", "e", "-")])
+    if _is_adaptive(sig):
+        single("theta.png", "Fuzzy output centres θ (update of eq. 4.15.2)", "θ (rad/s²)",
+               [(n, THETA_NAMES[i], "-") for i, n in enumerate(THETA_SIGNALS)])
+    brakes = [n for n in ("controller.brake2_cmd", "controller.brake3_cmd") if n in sig]
+    if brakes and any(np.ptp(np.asarray(sig[n], float)) > 0 for n in brakes):
+        single("brakes.png", "Brake commands (1 engaged, 0 released)", "command (-)",
+               [(n, n.split(".")[1], "-") for n in brakes], drawstyle="steps-post")
+    internal = [(f"plant.q{i}", f"q{i}", "-") for i in (1, 2, 3)
+                if i != joint and f"plant.q{i}" in sig]
+    if internal and not point_to_point:
+        single("internal_joints.png", "Joints not tracked (joint 1: internal dynamics)",
+               "angle (rad)", internal)
+    return written
+
+
+def write_overlays(results: dict, out_dir, prefix: str = "overlay_") -> list[Path]:
+    """Overlay several runs, one line per run, one figure per quantity.
+
+    Parameters
+    ----------
+    results : dict
+        Label -> RunResult (or mapping), in the order of the legend.
+    out_dir : path
+        Folder to write into (created).
+    prefix : str
+        File name prefix.
+
+    Returns
+    -------
+    list of Path
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if not results:
+        return []
+    first = next(iter(results.values()))
+    scenario = _get(first, "scenario")
+    joint = controlled_joint(scenario)
+    events = event_times(scenario)
+    written = []
+
+    def overlay(fname, title, ylabel, name, window=None, reference=None, log_abs=False,
+                drawstyle="default"):
+        fig, ax = _new_axes(title, ylabel)
+        if log_abs:
+            ax.set_yscale("log")
+        if reference is not None:
+            t, sig = _get(first, "time"), _get(first, "signals")
+            if reference in sig:
+                ax.plot(t, sig[reference], "k--", linewidth=0.8, label="q_ref")
+        plotted = False
+        for label, res in results.items():
+            t = np.asarray(_get(res, "time"), float)
+            sig = _get(res, "signals")
+            if name not in sig:
+                continue
+            y = np.asarray(sig[name], float)
+            if log_abs:
+                # The floor keeps exact zeros (e at t = 0 of a perfect start) drawable.
+                y = np.maximum(np.abs(y), LOG_FLOOR)
+            if window is not None:
+                mask = (t >= window[0]) & (t <= window[1])
+                t, y = t[mask], y[mask]
+            status = _get(res, "status", "ok")
+            ax.plot(t, y, linewidth=0.8, alpha=0.85, drawstyle=drawstyle,
+                    label=label if status == "ok" else f"{label} ({status})")
+            plotted = True
+        if not plotted:
+            return
+        if window is None:
+            _mark_events(ax, events)
+        ax.legend(fontsize=8, loc="best")
+        written.append(save_figure(fig, out_dir / f"{prefix}{fname}"))
+
+    overlay("tracking.png", f"Tracking of joint {joint}", "angle (rad)", f"plant.q{joint}",
+            reference="controller.q_ref")
+    overlay("tracking_error.png", f"Tracking error e = q{joint} - q_ref", "e (rad)",
+            "controller.e")
+    overlay("abs_error_log.png", f"|e| = |q{joint} - q_ref|, log scale", "|e| (rad)",
+            "controller.e", log_abs=True)
+    overlay("torque.png", "Input torque", "τ1 (N·m)", "controller.tau1_cmd",
+            drawstyle="steps-post")
+    if events:
+        zoom = (events[0] + 1.0, events[0] + 1.0 + TORQUE_ZOOM_S)
+    else:
+        t_end = float(_get(first, "time")[-1])
+        zoom = (max(0.0, t_end - TORQUE_ZOOM_S), t_end)
+    overlay("torque_zoom.png", f"Input torque, {TORQUE_ZOOM_S:g} s zoom from "
+            f"t = {zoom[0]:g} s", "τ1 (N·m)", "controller.tau1_cmd", window=zoom,
+            drawstyle="steps-post")
+    overlay("sliding_surface.png", "Sliding surface S", "S (rad/s)", "controller.S")
+    overlay("joint1.png", "Joint 1 (internal dynamics, never shown in the paper)",
+            "q1 (rad)", "plant.q1")
+    return written

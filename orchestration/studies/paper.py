@@ -1,0 +1,336 @@
+"""``passive-arm paper``: the paper's experiment as a co-simulation, and its report.
+
+Runs each controller of :data:`PAPER_RUNS` on the paper scenario (``paper.toml`` and one
+small file per controller extending it) and the scenarios beyond the paper of
+:data:`EXTRA_RUNS` through the co-simulation master, writes each run's folder (results,
+``run.json``, ``metrics.json``, figures, optionally an animation) and ``report.md`` at the
+top of the output folder, with every claim of the paper judged by
+:mod:`passive_arm.reporting.report`'s rules.
+
+``--tune`` runs the small search that chose ``paper_afsc_tuned.toml`` (:func:`tune_afsc`)
+and adds its table to the report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import itertools
+import math
+import sys
+import time as wall_clock
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from passive_arm.cli import DEFAULT_FMU_DIR, add_study_arguments
+from passive_arm.cli import DEFAULT_OUT as CLI_DEFAULT_OUT
+from passive_arm.reporting.metrics import compute_metrics, write_metrics
+from passive_arm.reporting.plots import write_figures, write_overlays
+from passive_arm.reporting.report import CHATTER_HF_SHARE_MAX, RunEntry, fmt, write_report
+
+DEFAULT_OUT = CLI_DEFAULT_OUT / "paper"
+BASE_SCENARIO = "paper"
+
+
+@dataclass(frozen=True)
+class PaperRun:
+    """One run of the reproduction: report label, claim role, scenario name."""
+
+    label: str
+    role: str
+    scenario: str
+
+
+PAPER_RUNS = (
+    PaperRun("CSMC", "csmc", "paper_csmc"),
+    PaperRun("Boundary-layer SMC", "boundary_layer", "paper_boundary_layer"),
+    PaperRun("AFSC (paper constants)", "afsc", "paper_afsc"),
+    PaperRun("AFSC (tuned, not the paper's)", "afsc_tuned", "paper_afsc_tuned"),
+)
+EXTRA_RUNS = (
+    PaperRun("Vertical plane, CSMC", "extra", "vertical"),
+    PaperRun("Point-to-point positioning (supervisor)", "extra", "point_to_point"),
+    PaperRun("Brake 2 with finite capacity", "extra", "brake_slip"),
+)
+
+SLIP_DETECT_RAD = 1e-3
+"""Motion of a braked joint taken as the start of a slip."""
+
+# The search of tune_afsc: the adaptation constant and the (common) width of the input
+# sets, which the paper says governs the speed of convergence.
+TUNE_GAMMAS = (0.07, 0.7, 7.0, 70.0)
+TUNE_WIDTHS = (0.25, 0.5, 1.0, 2.0)
+
+
+def _master():
+    from passive_arm.engine import master
+    return master
+
+
+def _results():
+    from passive_arm.engine import results
+    return results
+
+
+def build_fmus(fmu_dir: Path) -> Path:
+    """Build (or reuse) every FMU into ``fmu_dir``."""
+    from passive_arm.fmus.build import build_all
+    build_all(fmu_dir)
+    return fmu_dir
+
+
+def load(name: str, overrides=(), stop_time: float | None = None):
+    """Load a scenario; with ``stop_time``, shortened to it with its events scaled.
+
+    Shortening keeps the shape of the experiment (the payload change at the same fraction
+    of the run), which an ``experiment.stop_time`` override alone cannot: an event after
+    the stop time is an error.
+    """
+    from passive_arm.engine.scenario import Scenario
+
+    master = _master()
+    scenario = master.load_scenario(name, overrides)
+    if stop_time is None:
+        return scenario
+    if not (math.isfinite(stop_time) and stop_time > 0.0):
+        raise ValueError(f"stop_time = {stop_time!r} must be finite and > 0")
+    data = scenario.to_dict()
+    scale = stop_time / data["experiment"]["stop_time"]
+    data["experiment"]["stop_time"] = stop_time
+    step = data["experiment"]["step"]
+    for event in data["events"]:
+        # On the step grid, where the master fires events anyway.
+        event["time"] = round(event["time"] * scale / step) * step
+    return Scenario.from_dict(data, scenario.source)
+
+
+def run_one(spec: PaperRun, out_dir: Path, fmu_dir: Path, overrides=(), progress=False,
+            animate=False, keep_result=True, stop_time=None):
+    """Run one scenario and write its folder; return ``(RunEntry, RunResult)``."""
+    master = _master()
+    scenario = load(spec.scenario, overrides, stop_time)
+    result = master.run(scenario, fmu_dir, progress=progress)
+    folder = out_dir / scenario.name
+    _results().write_run(result, folder)
+    metrics = compute_metrics(result, scenario.to_dict())
+    write_metrics(metrics, folder)
+    # A run that failed at once has nothing to draw; the report still lists it.
+    drawable = len(result.time) > 1
+    figures = write_figures(result, folder, label=spec.label) if drawable else []
+    if animate and drawable:
+        from passive_arm.reporting.animation import write_animation
+        figures.append(write_animation(result, folder / "arm.gif", label=spec.label))
+    entry = RunEntry(label=spec.label, role=spec.role, metrics=metrics,
+                     scenario=scenario.to_dict(), folder=scenario.name,
+                     figures=[str(p.relative_to(out_dir)) for p in figures],
+                     status=result.status, error=result.error or "",
+                     wall_time_s=result.wall_time_s)
+    return entry, (result if keep_result else None)
+
+
+def _final_value(result, name):
+    values = result.signals.get(name)
+    return float(values[-1]) if values is not None and len(values) else math.nan
+
+
+def extra_findings(entry: RunEntry, result) -> list[str]:
+    """Computed findings of a run beyond the paper, by the scenario it ran."""
+    params = entry.scenario["components"]
+    plant = params.get("plant", {}).get("parameters", {})
+    ctrl = params.get("controller", {}).get("parameters", {})
+    m = entry.metrics
+    drift = m.get("drift", {})
+    lines = [f"run {entry.status}, simulated to t = {fmt(m['end_time'])} s of "
+             f"{fmt(entry.scenario['experiment']['stop_time'])} s; max |tau1_cmd| = "
+             f"{fmt(m['windows']['whole']['max_abs_u'])} N·m; joint drifts max |qi - qi(0)| "
+             + ", ".join(f"{k} = {fmt(v)} rad" for k, v in drift.items())]
+    if int(ctrl.get("mode", 3)) == 0:
+        for i in (1, 2, 3):
+            target = float(ctrl.get(f"target_q{i}", 0.0))
+            q_end = _final_value(result, f"plant.q{i}")
+            lines.append(f"joint {i}: target {fmt(target)} rad, final {fmt(q_end)} rad, "
+                         f"error {fmt(q_end - target)} rad")
+    for j in (2, 3):
+        capacity = plant.get(f"brake{j}_capacity")
+        torque = result.signals.get(f"plant.brake{j}_torque")
+        if capacity is not None and torque is not None and len(torque):
+            q = np.asarray(result.signals[f"plant.q{j}"], float)
+            moved = np.flatnonzero(np.abs(q - q[0]) > SLIP_DETECT_RAD)
+            first = f"{fmt(float(result.time[moved[0]]))} s" if moved.size else "never"
+            lines.append(f"brake {j}: capacity {fmt(capacity)} N·m, max |brake torque| "
+                         f"{fmt(float(np.max(np.abs(torque))))} N·m; joint {j} first moved "
+                         f"more than {SLIP_DETECT_RAD:g} rad at {first}, by "
+                         f"{fmt(drift.get(f'q{j}'))} rad at most")
+    tau_max = ctrl.get("tau_max")
+    u = result.signals.get("controller.tau1_cmd")
+    if tau_max is not None and u is not None and len(u):
+        at_limit = float(np.mean(np.abs(np.asarray(u, float)) >= 0.999 * float(tau_max)))
+        lines.append(f"torque at its limit {fmt(float(tau_max))} N·m for "
+                     f"{fmt(100.0 * at_limit, 3)} % of the samples")
+    singular = result.signals.get("controller.singular")
+    if singular is not None and len(singular) and np.any(np.asarray(singular) > 0.5):
+        share = float(np.mean(np.asarray(singular) > 0.5))
+        lines.append(f"controller lost the coupling (singular = 1, torque held) in "
+                     f"{fmt(100.0 * share, 3)} % of the samples")
+    inclination = float(plant.get("inclination", 0.0))
+    if inclination != 0.0:
+        lines.append(f"plane inclination {fmt(inclination)} rad: joint 1 drift "
+                     f"{fmt(drift.get('q1'))} rad (the internal dynamics)")
+    return lines
+
+
+def tune_afsc(out_dir: Path, fmu_dir: Path, overrides=(), gammas=TUNE_GAMMAS,
+              widths=TUNE_WIDTHS, progress=False, stop_time=None
+              ) -> tuple[dict, list[dict]]:
+    """Grid search of the AFSC's adaptation constant and input-set width.
+
+    Every point runs ``paper_afsc`` with ``gamma`` and all five ``mf_width_i`` set; the
+    objective is the whole-run IAE of the tracking error, among runs that complete and
+    whose torque keeps the chattering-free share (high-frequency power share <=
+    :data:`passive_arm.reporting.report.CHATTER_HF_SHARE_MAX`).
+
+    Returns
+    -------
+    best : dict or None
+        The best row.
+    rows : list of dict
+        One per grid point: gamma, width, status, iae, rms_error, hf_share_u, tv_u,
+        max_abs_u, eligible. Also written to ``out_dir / "tuning.csv"``.
+    """
+    master = _master()
+    rows = []
+    for gamma, width in itertools.product(gammas, widths):
+        point = [f"controller.gamma={gamma!r}"] + [f"controller.mf_width_{i}={width!r}"
+                                                   for i in range(1, 6)]
+        scenario = load("paper_afsc", [*overrides, *point], stop_time)
+        result = master.run(scenario, fmu_dir, progress=progress)
+        w = compute_metrics(result, scenario.to_dict())["windows"]["whole"]
+        hf = w["hf_share_u"]
+        eligible = (result.status == "ok" and hf is not None and math.isfinite(hf)
+                    and hf <= CHATTER_HF_SHARE_MAX)
+        rows.append({"gamma": gamma, "width": width, "status": result.status,
+                     "iae": w["iae"], "rms_error": w["rms_error"], "hf_share_u": hf,
+                     "tv_u": w["tv_u"], "max_abs_u": w["max_abs_u"], "eligible": eligible})
+    candidates = [r for r in rows if r["eligible"]]
+    best = min(candidates, key=lambda r: r["iae"]) if candidates else None
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stream = io.StringIO()
+    writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    _results().write_whole(out_dir / "tuning.csv", stream.getvalue())
+    return best, rows
+
+
+def _tuning_lines(best, rows) -> list[str]:
+    lines = ["## Tuning search (`--tune`)", "",
+             f"paper_afsc with gamma in {list(TUNE_GAMMAS)} x every mf_width_i in "
+             f"{list(TUNE_WIDTHS)} rad/s; objective: whole-run IAE among runs that complete "
+             f"with a torque power share above the cut-off <= {CHATTER_HF_SHARE_MAX:g}.", "",
+             "| gamma | width | status | IAE | rms e | hf share | tv_u | max abs u | "
+             "eligible |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append("| " + " | ".join(fmt(r[k]) if not isinstance(r[k], str) else r[k]
+                                         for k in ("gamma", "width", "status", "iae",
+                                                   "rms_error", "hf_share_u", "tv_u",
+                                                   "max_abs_u", "eligible")) + " |")
+    lines += ["", "Best: " + (f"gamma = {fmt(best['gamma'])}, width = {fmt(best['width'])} "
+                             f"rad/s (IAE {fmt(best['iae'])} rad·s)" if best else "none")]
+    return lines + [""]
+
+
+def run_paper(out_dir=DEFAULT_OUT, fmu_dir=DEFAULT_FMU_DIR, overrides=(), progress=False,
+              animate=False, extras=True, tune=False, stop_time=None, log=print) -> Path:
+    """Run the reproduction and write ``report.md``; return its path.
+
+    Parameters
+    ----------
+    out_dir, fmu_dir : path
+        Output folder and FMU build folder (FMUs built there if needed).
+    overrides : sequence of str
+        ``key=value`` overrides applied to every scenario (e.g. a shorter
+        ``experiment.stop_time``).
+    progress : bool
+        Progress bars of the runs.
+    animate : bool
+        Also write an arm animation (GIF) per run.
+    extras : bool
+        Also run the scenarios beyond the paper (:data:`EXTRA_RUNS`).
+    tune : bool
+        Also run :func:`tune_afsc` and report its table.
+    stop_time : float, optional
+        Shorten every scenario to this many seconds, events scaled (see :func:`load`).
+    log : callable or None
+        One-line progress messages.
+    """
+    out_dir, fmu_dir = Path(out_dir), Path(fmu_dir)
+    log = log or (lambda _msg: None)
+    started = wall_clock.perf_counter()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    build_fmus(fmu_dir)
+    entries, results = [], {}
+    for spec in PAPER_RUNS:
+        entry, result = run_one(spec, out_dir, fmu_dir, overrides, progress, animate,
+                                stop_time=stop_time)
+        log(f"{spec.label}: {entry.status}, {entry.wall_time_s:.2f} s wall")
+        entries.append(entry)
+        results[spec.label] = result
+    overlays = write_overlays(results, out_dir / "figures")
+    extra_entries, findings = [], {}
+    if extras:
+        for spec in EXTRA_RUNS:
+            entry, result = run_one(spec, out_dir, fmu_dir, overrides, progress, animate,
+                                    stop_time=stop_time)
+            log(f"{spec.label}: {entry.status}, {entry.wall_time_s:.2f} s wall")
+            findings[spec.label] = extra_findings(entry, result)
+            extra_entries.append(entry)
+    preamble = [f"Generated by `passive-arm paper` on "
+                f"{datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}"
+                + (f" with overrides `{' '.join(overrides)}`" if overrides else "")
+                + (f", shortened to {stop_time:g} s (events scaled)" if stop_time else "")
+                + ". Every number, verdict and figure below is computed from the runs in "
+                "the sub-folders (results.csv, run.json, metrics.json)."]
+    report = write_report(out_dir, entries,
+                          [str(p.relative_to(out_dir)) for p in overlays],
+                          extra_entries, findings, preamble=preamble,
+                          scenario_description=load(BASE_SCENARIO, overrides,
+                                                    stop_time).description)
+    if tune:
+        best, rows = tune_afsc(out_dir, fmu_dir, overrides, progress=progress,
+                               stop_time=stop_time)
+        with open(report, "a") as stream:
+            stream.write("\n".join(_tuning_lines(best, rows)))
+    log(f"report: {report} ({wall_clock.perf_counter() - started:.1f} s)")
+    return report
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``paper`` subcommand on an argparse subparsers object."""
+    parser = subparsers.add_parser(
+        "paper", help="run the paper's experiment with every controller and write "
+                      "report.md", description=__doc__.splitlines()[0])
+    add_study_arguments(parser, DEFAULT_OUT)
+    parser.add_argument("--animate", action="store_true", help="write arm.gif per run")
+    parser.add_argument("--no-extras", dest="extras", action="store_false",
+                        help="skip the scenarios beyond the paper")
+    parser.add_argument("--tune", action="store_true",
+                        help="also run the AFSC tuning search and report it")
+    parser.set_defaults(func=main)
+    return parser
+
+
+def main(args: argparse.Namespace) -> int:
+    """Entry point of ``passive-arm paper``; 0 when the report was written.
+
+    A run that fails (the vertical plane may) is part of the report, not an error.
+    """
+    log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
+    run_paper(args.out, args.fmu_dir, args.overrides,
+              progress=not args.quiet and sys.stderr.isatty(),
+              animate=args.animate, extras=args.extras, tune=args.tune,
+              stop_time=args.stop_time, log=log)
+    return 0

@@ -1,0 +1,160 @@
+"""The worker side of a sweep: the Dask task running one co-simulation, and how the FMUs
+reach the workers (a shared folder, or bytes uploaded once as a worker plugin).
+
+Kept apart from :mod:`passive_arm.studies.sweep` so that reading a sweep file does not import
+``distributed``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from distributed.diagnostics.plugin import WorkerPlugin
+
+
+@dataclass(frozen=True)
+class RunRequest:
+    """What a worker needs for one run: the resolved scenario and the metrics to return."""
+
+    run_id: str
+    scenario: object
+    metrics: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class FmuFolder:
+    """Where a worker finds the FMUs: a folder it can see, or the unpacked
+    :class:`FmuBundle` of the given digest in its host's temp directory."""
+
+    path: str | None = None
+    digest: str | None = None
+
+    def resolve(self) -> Path:
+        if self.path is not None:
+            return Path(self.path)
+        folder = FmuBundle.folder(self.digest)
+        if not folder.is_dir():
+            raise FileNotFoundError(f"FMU bundle {self.digest[:16]} is not unpacked on this "
+                                    f"worker ({folder} missing)")
+        return folder
+
+
+class FmuBundle(WorkerPlugin):
+    """The built FMUs as bytes, uploaded once to workers that cannot see the client's files.
+
+    A Dask worker plugin: the scheduler keeps it and runs :meth:`setup` once in every worker
+    process, also in workers that join or restart later (scattered data would be lost with
+    a worker that dies). It unpacks the FMUs into the host's temp directory, in a folder
+    named by their content digest, so tasks and other worker processes on the host reuse it.
+    """
+
+    def __init__(self, files: dict[str, bytes]):
+        self.files = dict(sorted(files.items()))
+        digest = hashlib.sha256()
+        for name, data in self.files.items():
+            digest.update(name.encode())
+            digest.update(data)
+        self.digest = digest.hexdigest()
+        self.name = f"passive-arm-fmus-{self.digest[:16]}"
+
+    @classmethod
+    def from_dir(cls, fmu_dir: Path) -> "FmuBundle":
+        return cls({p.name: p.read_bytes() for p in Path(fmu_dir).glob("*.fmu")})
+
+    @staticmethod
+    def folder(digest: str) -> Path:
+        return Path(tempfile.gettempdir()) / f"passive-arm-fmus-{digest[:16]}"
+
+    def setup(self, worker=None) -> Path:
+        """Unpack (once per host); the folder."""
+        target = self.folder(self.digest)
+        if target.is_dir():
+            return target
+        staging = Path(tempfile.mkdtemp(prefix=".passive-arm-fmus-",
+                                        dir=tempfile.gettempdir()))
+        for name, data in self.files.items():
+            (staging / name).write_bytes(data)
+        try:
+            staging.rename(target)
+        except OSError:
+            # Another worker process on this host unpacked the same bundle first.
+            for p in staging.iterdir():
+                p.unlink()
+            staging.rmdir()
+        return target
+
+    def teardown(self, worker=None) -> None:
+        """Nothing: the unpacked folder stays for the host's other workers."""
+
+
+def flatten_metrics(metrics: dict, prefix: str = "") -> dict:
+    """Nested metric dicts (per window) to dotted keys: ``{"after": {"iae": 1}}`` ->
+    ``{"after.iae": 1}``."""
+    flat = {}
+    for key, value in metrics.items():
+        if isinstance(value, dict):
+            flat.update(flatten_metrics(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
+def execute_run(request: RunRequest, fmu_source) -> dict:
+    """Run one co-simulation and compute its metrics (the Dask task).
+
+    Parameters
+    ----------
+    request : RunRequest
+    fmu_source : FmuFolder
+        Where this worker finds the FMUs.
+
+    Returns
+    -------
+    dict
+        ``run_id``, ``status`` ("ok"/"failed"), ``error``, ``wall_time_s`` and ``metrics``
+        (the requested ones). Exceptions are returned as a failed outcome, not raised, so a
+        deterministic failure costs one run, not ``retries`` of them.
+    """
+    from passive_arm.engine.master import run
+    from passive_arm.reporting.metrics import compute_metrics
+
+    start = time.perf_counter()
+    outcome = {"run_id": request.run_id, "status": "failed", "error": "", "metrics": {}}
+    try:
+        # The client built the FMUs once; a worker only reads them.
+        result = run(request.scenario, fmu_source.resolve(), progress=False, build=False)
+        outcome["status"] = result.status
+        outcome["error"] = result.error or ""
+        if result.status == "ok":
+            computed = flatten_metrics(compute_metrics(result, request.scenario))
+            missing = [m for m in request.metrics if m not in computed]
+            if missing:
+                numeric = sorted(k for k, v in computed.items()
+                                 if isinstance(v, (int, float)) or v is None)
+                raise ValueError(f"metric(s) {missing} not computed; available: {numeric}")
+            outcome["metrics"] = {m: computed[m] for m in request.metrics}
+    except Exception as exc:  # noqa: BLE001 - any failure of a run is that run's result
+        outcome["status"] = "failed"
+        outcome["error"] = f"{type(exc).__name__}: {exc}"
+    outcome["wall_time_s"] = time.perf_counter() - start
+    return outcome
+
+
+def warm_up(fmu_source: FmuFolder) -> float:
+    """Load every FMU once in this worker process (instantiate, free), so the one-off cost
+    of importing the FMUs' Python code (seconds for a model importing scipy) is paid before
+    the sweep is timed, on every worker at once; returns the seconds it took."""
+    from passive_arm.engine.fmi import FmuInstance
+
+    start = time.perf_counter()
+    for path in sorted(fmu_source.resolve().glob("*.fmu")):
+        instance = FmuInstance(path, "warm_up")
+        try:
+            instance.instantiate()
+        finally:
+            instance.close()
+    return time.perf_counter() - start

@@ -1,0 +1,37 @@
+"""``passive-arm export-ssp`` and ``export-fmu`` write what other tools load."""
+
+import zipfile
+
+from fmpy import read_model_description
+from fmpy.ssp.ssd import read_ssd
+
+from passive_arm.cli import main
+from passive_arm.interop.ssp import SCENARIO_RESOURCE
+
+
+def test_export_ssp_and_fmu_from_the_command_line(tmp_path, capsys):
+    fmu_dir = tmp_path / "fmus"
+    ssp = tmp_path / "paper.ssp"
+    assert main(["export-ssp", "paper_afsc", "--out", str(ssp), "--fmu-dir", str(fmu_dir),
+                 "--set", "controller.gamma=0.2"]) == 0
+    ssd = read_ssd(str(ssp))
+    controller = next(e for e in ssd.system.elements if e.name == "controller")
+    bound = {p.name: p.value for b in controller.parameterBindings
+             for s in b.parameterValues for p in s.parameters}
+    assert float(bound["gamma"]) == 0.2
+    with zipfile.ZipFile(ssp) as archive:
+        assert {SCENARIO_RESOURCE, "resources/PassiveArm.fmu",
+                "resources/SlidingController.fmu"} <= set(archive.namelist())
+    fmu = tmp_path / "ClosedLoop.fmu"
+    assert main(["export-fmu", "paper_afsc", "--out", str(fmu), "--fmu-dir",
+                 str(fmu_dir), "--set", "experiment.stop_time=6"]) == 2  # event at 12 s
+    assert main(["export-fmu", "paper_afsc", "--out", str(fmu), "--fmu-dir",
+                 str(fmu_dir)]) == 0
+    out = capsys.readouterr().out
+    assert "plant.payload_mass = 1.85" in out
+    md = read_model_description(str(fmu))
+    assert float(md.defaultExperiment.stopTime) == 24.0
+    assert float(md.defaultExperiment.stepSize) == 0.001
+    inputs = {v.name: float(v.start) for v in md.modelVariables if v.causality == "input"}
+    assert inputs["plant.payload_mass"] == 0.0
+    assert "plant.tau1" not in inputs  # fed by the controller inside the container

@@ -1,0 +1,66 @@
+"""A native host runs the FMUs: tests/native_fmi_host.c (dlopen + the FMI 2.0 C calls, no
+Python of its own), built with gcc, given libpython by LD_PRELOAD and the packages by
+PYTHONPATH, reproduces fmpy's run of every FMU's default experiment."""
+
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+
+
+HOST_SOURCE = Path(__file__).parents[1] / "support" / "native_fmi_host.c"
+LIBPYTHON = Path(sysconfig.get_config_var("LIBDIR") or "") / (
+    sysconfig.get_config_var("INSTSONAME") or "")
+
+pytestmark = pytest.mark.skipif(
+    not sys.platform.startswith("linux") or shutil.which("gcc") is None
+    or not LIBPYTHON.is_file(), reason="needs Linux, gcc and a shared libpython")
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory):
+    binary = tmp_path_factory.mktemp("native") / "native_fmi_host"
+    subprocess.run(["gcc", "-O2", "-o", str(binary), str(HOST_SOURCE), "-ldl"], check=True)
+    return binary
+
+
+def _native_run(host, fmu, environment):
+    md = read_model_description(str(fmu))
+    outputs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+    experiment = md.defaultExperiment
+    step, stop = float(experiment.stepSize), float(experiment.stopTime)
+    run = subprocess.run([str(host), extract(str(fmu)), md.coSimulation.modelIdentifier,
+                          md.guid, repr(step), str(round(stop / step)),
+                          ",".join(str(v.valueReference) for v in outputs)],
+                         capture_output=True, text=True, env=environment)
+    return run, [v.name for v in outputs], step, stop
+
+
+def test_without_libpython_the_native_host_cannot_load_a_python_fmu(host, fmu_paths):
+    fmu = next(iter(fmu_paths.values()))
+    environment = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    run, _, _, _ = _native_run(host, fmu, environment)
+    assert run.returncode != 0
+    assert "undefined symbol" in run.stderr
+
+
+def test_native_host_matches_fmpy(host, fmu_paths):
+    environment = {**os.environ, "LD_PRELOAD": str(LIBPYTHON),
+                   "PYTHONPATH": sysconfig.get_paths()["purelib"]}
+    for name, fmu in fmu_paths.items():
+        run, outputs, step, stop = _native_run(host, fmu, environment)
+        assert run.returncode == 0, f"{name}: {run.stderr[-1000:]}"
+        native = np.loadtxt(run.stdout.splitlines(), delimiter=",", ndmin=2)
+        reference = simulate_fmu(str(fmu), output=outputs, output_interval=step,
+                                 stop_time=stop, validate=False)
+        assert native.shape == (len(reference), len(outputs) + 1), name
+        np.testing.assert_array_equal(native[:, 0], reference["time"])
+        for column, output in enumerate(outputs, start=1):
+            np.testing.assert_array_equal(native[:, column], reference[output],
+                                          err_msg=f"{name}.{output}")

@@ -1,0 +1,211 @@
+"""Sweep files: validation errors naming the key, run expansion, run ids, results file."""
+
+import csv
+import json
+import math
+
+import pytest
+
+from passive_arm.engine.scenario import load_scenario
+
+from passive_arm.studies.sweep import (SweepFileError, _open_results, best_point, csv_columns,
+                                 expand_runs, load_sweep, run_id,
+                                 summarise, sweep_from_table)
+
+BASE = {"scenario": "paper_afsc", "metrics": ["windows.whole.rms_error"]}
+
+
+def table(**extra):
+    return {**BASE, **extra}
+
+
+@pytest.mark.parametrize("bad, named", [
+    (table(metric=["x"]), "metric"),
+    ({"metrics": ["m"]}, "scenario"),
+    ({"scenario": "paper"}, "metrics"),
+    (table(metrics=[]), "metrics"),
+    (table(metrics="windows.whole.iae"), "metrics"),
+    (table(set=["controller.gamma"]), "controller.gamma"),
+    (table(grid={"controller.gamma": []}), "grid.controller.gamma"),
+    (table(grid={"controller.gamma": [[1, 2]]}), "grid.controller.gamma"),
+    (table(grid={"plant.m3": {"start": 1, "stop": 2}}), "grid.plant.m3"),
+    (table(grid={"plant.m3": {"start": 1, "stop": 2, "num": 3, "scale": "cubic"}}),
+     "scale"),
+    (table(grid={"plant.m3": {"start": 0, "stop": 2, "num": 3, "scale": "log"}}),
+     "grid.plant.m3"),
+    (table(list={"a.x": [1, 2], "a.y": [1, 2, 3]}), "a.y"),
+    (table(random={"draws": 3, "plant.m3": {"distribution": "gamma", "k": 1}}),
+     "random.plant.m3.distribution"),
+    (table(random={"draws": 3, "plant.m3": {"distribution": "uniform", "low": 1}}),
+     "random.plant.m3"),
+    (table(random={"draws": 3, "plant.m3": {"distribution": "uniform", "low": 2,
+                                            "high": 1}}), "random.plant.m3"),
+    (table(random={"draws": 3, "plant.m3": {"distribution": "normal", "mean": 1,
+                                            "std": 0}}), "random.plant.m3.std"),
+    (table(random={"draws": 3, "plant.m3": {"distribution": "loguniform", "low": 0,
+                                            "high": 1}}), "random.plant.m3.low"),
+    (table(random={"plant.m3": {"distribution": "uniform", "low": 0, "high": 1}}),
+     "random.draws"),
+    (table(random={"draws": 0, "plant.m3": {"distribution": "uniform", "low": 0,
+                                            "high": 1}}), "random.draws"),
+    (table(random={"draws": 2}), "random.draws"),
+    (table(random={"draws": 2, "plant.m3": [1, 2]}), "random.plant.m3"),
+    (table(grid={"controller.gamma": [1]}, list={"controller.gamma": [2]}),
+     "controller.gamma"),
+    (table(group="controller.law"), "group"),
+    (table(repetitions={"count": 3}), "repetitions.parameter"),
+    (table(repetitions={"count": 0, "parameter": "plant.disturbance_seed"}), "count"),
+    (table(repetitions={"count": 2, "parameter": "p.s", "seeds": 3}), "seeds"),
+    (table(grid={"status": [1]}), "status"),
+    (table(grid={"windows.whole.rms_error": [1]}), "windows.whole.rms_error"),
+    (table(seed=1.5), "seed"),
+    (table(retries=-1), "retries"),
+    (table(grid={"scenario": ["paper_csmc"]}), "scenario"),
+])
+def test_validation_error_names_the_key(bad, named):
+    with pytest.raises(SweepFileError, match=named.replace(".", r"\.")):
+        sweep_from_table(bad)
+
+
+def test_load_sweep_file_errors(tmp_path):
+    broken = tmp_path / "broken.toml"
+    broken.write_text("scenario = \n")
+    with pytest.raises(SweepFileError, match="broken.toml.*TOML"):
+        load_sweep(broken)
+    with pytest.raises(SweepFileError, match="no_such_sweep"):
+        load_sweep(tmp_path / "no_such_sweep.toml")
+    wrong = tmp_path / "wrong.toml"
+    wrong.write_text('scenario = "paper"\nmetrics = ["x"]\n[grid]\n"plant.m3" = 1.0\n')
+    with pytest.raises(SweepFileError, match=r"wrong\.toml.*grid\.plant\.m3"):
+        load_sweep(wrong)
+
+
+@pytest.mark.parametrize("name", ["payload_robustness", "afsc_gain_tuning"])
+def test_shipped_sweeps_load_and_resolve(name):
+    sweep = load_sweep(name)
+    runs = expand_runs(sweep)
+    assert len({r.run_id for r in runs}) == len(runs) > 1
+    first = runs[0]
+    scenario = load_scenario(sweep.base_scenario(first.parameters), first.overrides(sweep))
+    for key, value in first.parameters.items():
+        if key.startswith("controller."):
+            assert scenario.components["controller"].parameters[key.split(".")[1]] == value
+
+
+def test_grid_list_random_repetitions_expand():
+    sweep = sweep_from_table(table(
+        grid={"controller": {"gamma": [0.1, 0.2]}, "plant.m3": {"start": 0.5, "stop": 1.5,
+                                                                "num": 3}},
+        list={"controller.mf_width_1": [0.3, 0.6], "controller.mf_width_2": [0.4, 0.8]},
+        random={"draws": 4, "plant.friction_viscous": {"distribution": "uniform",
+                                                       "low": 0.0, "high": 0.1},
+                "controller.k_robust": {"distribution": "choice", "values": [0.0]}},
+        repetitions={"count": 2, "parameter": "plant.disturbance_seed", "first": 5},
+        group="controller.gamma", seed=3))
+    runs = expand_runs(sweep)
+    assert len(runs) == 2 * 3 * 2 * 4 * 2
+    assert sweep.parameters == ["controller.gamma", "plant.m3", "controller.mf_width_1",
+                                "controller.mf_width_2", "plant.friction_viscous",
+                                "controller.k_robust", "plant.disturbance_seed"]
+    assert {r.parameters["plant.m3"] for r in runs} == {0.5, 1.0, 1.5}
+    assert {(r.parameters["controller.mf_width_1"], r.parameters["controller.mf_width_2"])
+            for r in runs} == {(0.3, 0.4), (0.6, 0.8)}
+    assert {(r.repetition, r.parameters["plant.disturbance_seed"]) for r in runs} == {
+        (0, 5), (1, 6)}
+    assert {r.group for r in runs} == {"0.1", "0.2"}
+    friction = sorted({r.parameters["plant.friction_viscous"] for r in runs})
+    assert len(friction) == 4 and all(0.0 <= f <= 0.1 for f in friction)
+    again = expand_runs(sweep)
+    assert [r.run_id for r in again] == [r.run_id for r in runs]
+    reseeded = expand_runs(sweep_from_table({**BASE, "seed": 4, "random": {
+        "draws": 4, "plant.friction_viscous": {"distribution": "uniform", "low": 0.0,
+                                               "high": 0.1}}}))
+    assert friction != sorted({r.parameters["plant.friction_viscous"] for r in reseeded})
+
+
+def test_run_ids_do_not_depend_on_file_order():
+    forward = sweep_from_table(table(grid={"a.x": [1, 2, 3], "a.y": ["u", "v"]}))
+    backward = sweep_from_table(table(grid={"a.y": ["v", "u"], "a.x": [3, 2, 1]}))
+    assert {r.run_id for r in expand_runs(forward)} == {r.run_id
+                                                        for r in expand_runs(backward)}
+    other_set = sweep_from_table(table(grid={"a.x": [1, 2, 3], "a.y": ["u", "v"]},
+                                       set=["experiment.stop_time=1"]))
+    assert not ({r.run_id for r in expand_runs(forward)}
+                & {r.run_id for r in expand_runs(other_set)})
+    assert run_id(forward, {"a.x": 1}, 0) != run_id(forward, {"a.x": 1}, 1)
+
+
+def test_repeated_choice_draws_run_once():
+    sweep = sweep_from_table(table(random={"draws": 20, "a.x": {
+        "distribution": "choice", "values": [1, 2]}}))
+    assert sorted(r.parameters["a.x"] for r in expand_runs(sweep)) == [1, 2]
+
+
+def test_event_overrides_reach_the_scenario():
+    scenario = load_scenario("paper", [("events.0.plant.payload_mass", 3.0),
+                                       "events.0.time=6", "experiment.stop_time=7"])
+    assert scenario.events[0].time == 6.0
+    assert scenario.events[0].values["plant.payload_mass"] == 3.0
+    with pytest.raises(ValueError, match=r"events\.3\.time.*i < 1"):
+        load_scenario("paper", [("events.3.time", 1.0)])
+    with pytest.raises(ValueError, match=r"events\.0\.plant\.m3.*payload_mass"):
+        load_scenario("paper", [("events.0.plant.m3", 1.0)])
+
+
+def write_csv(path, sweep, rows):
+    columns = csv_columns(sweep)
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=columns, lineterminator="\n")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({c: row.get(c, "") for c in columns})
+
+
+def test_best_point_averages_repetitions_and_skips_failures(tmp_path):
+    sweep = sweep_from_table(table(grid={"controller.gamma": [0.1, 0.2]},
+                                   repetitions={"count": 2, "parameter": "p.seed"}))
+    (tmp_path / "sweep.json").write_text(json.dumps({"sweep": {
+        "metrics": list(sweep.metrics), "parameters": sweep.parameters,
+        "repetition_parameter": "p.seed"}}))
+    metric = sweep.metrics[0]
+    rows = [
+        {"run_id": "a", "controller.gamma": "0.1", "p.seed": "0", metric: "1.0",
+         "status": "ok"},
+        {"run_id": "b", "controller.gamma": "0.1", "p.seed": "1", metric: "3.0",
+         "status": "ok"},
+        {"run_id": "c", "controller.gamma": "0.2", "p.seed": "0", metric: "2.5",
+         "status": "ok"},
+        {"run_id": "d", "controller.gamma": "0.2", "p.seed": "1", metric: "0.1",
+         "status": "failed"},
+        {"run_id": "e", "controller.gamma": "0.2", "p.seed": "2", metric: "nan",
+         "status": "ok"},
+    ]
+    write_csv(tmp_path / "sweep.csv", sweep, rows)
+    best = best_point(tmp_path / "sweep.csv", metric)
+    assert best["parameters"] == {"controller.gamma": "0.1"}
+    assert best["value"] == 2.0 and best["runs"] == 2 and best["run_ids"] == ["a", "b"]
+    worst = best_point(tmp_path / "sweep.csv", metric, minimise=False)
+    assert worst["parameters"] == {"controller.gamma": "0.2"} and worst["value"] == 2.5
+    with pytest.raises(ValueError, match="tv_u"):
+        best_point(tmp_path / "sweep.csv", "tv_u")
+    summary = summarise(sweep, [{**r, "group": "all"} for r in rows])
+    assert summary["all"]["runs"] == 5 and summary["all"]["failed"] == 1
+    assert summary["all"]["metrics"][metric]["n"] == 3
+    assert math.isclose(summary["all"]["metrics"][metric]["mean"], 6.5 / 3)
+
+
+def test_results_file_refuses_overwrite_drops_partial_row_and_checks_columns(tmp_path):
+    sweep = sweep_from_table(table(grid={"controller.gamma": [0.1]}))
+    path = tmp_path / "sweep.csv"
+    write_csv(path, sweep, [{"run_id": "r1", "status": "ok"}])
+    with path.open("a") as handle:
+        handle.write("r2,all,0,0.1,0.5,o")  # killed while writing
+    with pytest.raises(FileExistsError, match="resume"):
+        _open_results(path, csv_columns(sweep), resume=False)
+    handle, _writer, done = _open_results(path, csv_columns(sweep), resume=True)
+    handle.close()
+    assert done == {"r1"}
+    assert path.read_text().endswith("\n") and "r2" not in path.read_text()
+    other = sweep_from_table(table(grid={"controller.K": [0.1]}))
+    with pytest.raises(ValueError, match="controller.K"):
+        _open_results(path, csv_columns(other), resume=True)
