@@ -1,76 +1,71 @@
-"""The ``passive-arm`` command line.
+"""The ``passive-arm`` command line (also ``python -m passive_arm``).
 
-``build``, ``run`` and ``list`` live here; every other subcommand lives in its own module,
-named in :data:`COMMAND_MODULES`, which exposes ``add_parser(subparsers)``: it adds the
-parser of that name and sets ``func`` (called with the parsed arguments, returns the exit
-code) with ``parser.set_defaults(func=...)``. Adding a subcommand is one line in that
-tuple. A module is imported only when its subcommand is the one run (some import heavy
-packages); for ``--help`` the others are listed with the help text of the tuple.
+Every subcommand's parser is here; its handler imports the job it runs only when it runs
+(the studies and reports import heavy packages: matplotlib, scipy, dask), so a command
+starts fast. Nothing imports this module.
 
 Everything is written under the output folder given (default ``passive-arm-out/`` in the
-current folder). User errors (a bad scenario, a missing file, a failed run) end with a
-one-line cause on stderr and a non-zero exit code, without a traceback.
+current folder). User errors (a bad scenario, a missing file) end with a one-line cause on
+stderr and exit status 2; a failed run with 1; an interruption with 130.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
-import json
+import os
 import re
 import sys
 from pathlib import Path
 
 DEFAULT_OUT = Path("passive-arm-out")
 DEFAULT_FMU_DIR = DEFAULT_OUT / "fmus"
-# (subcommand, module whose add_parser(subparsers) adds it, help). A module may add several
-# subcommands; one not written yet is left out, so the subcommands can land in any order.
-COMMAND_MODULES = (
-    ("paper", "passive_arm.studies.paper", "run the paper's experiment with every controller and "
-                                     "write report.md"),
-    ("actuators", "passive_arm.studies.actuators", "run CSMC and AFSC with every actuator model "
-                                             "and write a comparison report.md"),
-    ("sweep", "passive_arm.studies.sweep", "run a parameter sweep / Monte Carlo study on Dask"),
-    ("export-ssp", "passive_arm.interop.export", "export a scenario as an SSP 1.0 archive"),
-    ("export-fmu", "passive_arm.interop.export", "export a scenario's closed loop as one FMU"),
-    ("bench", "passive_arm.devtools.bench", "measure the co-simulation's speed and memory"),
-)
 
 EXIT_FAILED_RUN = 1
 EXIT_USER_ERROR = 2
 EXIT_INTERRUPTED = 130
 
 
-
-def add_study_arguments(parser: argparse.ArgumentParser, default_out: Path) -> None:
-    """The options of the studies that run several scenarios into one report (``paper``,
-    ``actuators``): ``--out``, ``--fmu-dir``, ``--set``, ``--stop-time``, ``--quiet``."""
-    parser.add_argument("--out", type=Path, default=default_out,
-                        help=f"output folder (default {default_out})")
-    parser.add_argument("--fmu-dir", "--fmus", dest="fmu_dir", type=Path,
-                        default=DEFAULT_FMU_DIR,
-                        help=f"FMU build folder, built when stale (default {DEFAULT_FMU_DIR})")
-    parser.add_argument("--set", dest="overrides", action="append", default=[],
-                        metavar="KEY=VALUE", help="override applied to every scenario")
-    parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
-                        help="shorten every run to SECONDS, events scaled (a quick look)")
-    parser.add_argument("--quiet", action="store_true", help="no progress output")
-
 def _one_line(text) -> str:
     return " | ".join(line.strip() for line in str(text).splitlines() if line.strip())
 
 
+def _progress_wanted(args) -> bool:
+    return not args.quiet and sys.stderr.isatty()
+
+
+def _log(args):
+    """One-line progress messages on stderr, or None with ``--quiet``."""
+    if args.quiet:
+        return None
+    return lambda message: print(message, file=sys.stderr, flush=True)
+
+
+# -- shared options ------------------------------------------------------------------------
+
+def _add_fmu_dir(parser) -> None:
+    parser.add_argument("--fmu-dir", "--fmus", dest="fmu_dir", type=Path,
+                        default=DEFAULT_FMU_DIR,
+                        help=f"FMU build folder, built when stale (default {DEFAULT_FMU_DIR})")
+
+
+def _add_overrides(parser, help_text="override: component.variable=value, "
+                                     "experiment.<key>=value, actuator=<name> (repeatable)"):
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="KEY=VALUE", help=help_text)
+
+
+def _add_study_arguments(parser, default_out: Path) -> None:
+    """The options of the studies that run several scenarios into one report."""
+    parser.add_argument("--out", type=Path, default=default_out,
+                        help=f"output folder (default {default_out})")
+    _add_fmu_dir(parser)
+    _add_overrides(parser, "override applied to every scenario")
+    parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
+                        help="shorten every run to SECONDS, events scaled (a quick look)")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+
+
 # -- build ---------------------------------------------------------------------------------
-
-def _add_build(subparsers) -> None:
-    parser = subparsers.add_parser("build", help="build every FMU (only those whose "
-                                                 "sources changed)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_FMU_DIR,
-                        help=f"FMU folder (default {DEFAULT_FMU_DIR})")
-    parser.add_argument("--force", action="store_true", help="rebuild every FMU")
-    parser.set_defaults(func=_build)
-
 
 def _build(args) -> int:
     from passive_arm.fmus.build import build_all
@@ -82,77 +77,21 @@ def _build(args) -> int:
 
 # -- run -----------------------------------------------------------------------------------
 
-def _add_run(subparsers) -> None:
-    parser = subparsers.add_parser("run", help="run one scenario; write results.csv, "
-                                               "run.json, metrics.json and figures")
-    parser.add_argument("scenario", help="scenario TOML file, or the name of a shipped "
-                                         "scenario (see `passive-arm list`)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help=f"output folder (default {DEFAULT_OUT}/<scenario name>)")
-    parser.add_argument("--set", dest="overrides", action="append", default=[],
-                        metavar="KEY=VALUE",
-                        help="override: component.variable=value, experiment.<key>=value, "
-                             "actuator=<name> (repeatable)")
-    parser.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
-                        help=f"FMU build folder, built when stale (default {DEFAULT_FMU_DIR})")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    parser.add_argument("--animate", action="store_true", help="also write arm.gif")
-    parser.set_defaults(func=_run)
-
-
-def _optional(module_name: str):
-    """A module of this package, or None if it is not there."""
-    if importlib.util.find_spec(module_name) is None:
-        return None
-    return importlib.import_module(module_name)
-
-
-def result_writers(animate: bool = False) -> list:
-    """The writers ``run`` adds after results.csv and run.json: metrics.json, the
-    figures and (with ``animate``) arm.gif, from the modules that provide them."""
-    from passive_arm.engine.results import write_whole
-
-    writers = []
-    metrics = _optional("passive_arm.reporting.metrics")
-    if metrics is not None:
-        def write_metrics(result, out_dir):
-            if len(result.time) == 0:
-                return
-            try:
-                values = metrics.compute_metrics(result, result.scenario)
-            except ValueError as exc:  # e.g. a system without the controller's signals
-                print(f"passive-arm run: no metrics.json: {_one_line(exc)}", file=sys.stderr)
-                return
-            write_whole(Path(out_dir) / "metrics.json",
-                        json.dumps(values, indent=1, default=str))
-        writers.append(write_metrics)
-    plots = _optional("passive_arm.reporting.plots")
-    if plots is not None:
-        def write_figures(result, out_dir):
-            if len(result.time) > 1:
-                plots.write_figures(result, out_dir)
-        writers.append(write_figures)
-    animation = _optional("passive_arm.reporting.animation") if animate else None
-    if animation is not None:
-        def write_animation(result, out_dir):
-            if len(result.time) > 1:
-                animation.write_animation(result, Path(out_dir) / "arm.gif")
-        writers.append(write_animation)
-    return writers
-
-
 def _run(args) -> int:
-    from passive_arm.engine.master import run
-    from passive_arm.engine.results import write_run
     from passive_arm.engine.scenario import load_scenario
+    from passive_arm.studies.pipeline import ALL_OUTPUTS, ANIMATION, run_to_folder
 
     scenario = load_scenario(args.scenario, args.overrides)
     out_dir = args.out if args.out is not None else DEFAULT_OUT / scenario.name
-    progress = not args.quiet and sys.stderr.isatty()
-    result = run(scenario, args.fmu_dir, progress=progress)
-    write_run(result, out_dir, extra_writers=result_writers(args.animate))
-    simulated = result.time[-1] if len(result.time) else 0.0
+    outputs = (*ALL_OUTPUTS, ANIMATION) if args.animate else ALL_OUTPUTS
+    run = run_to_folder(scenario, out_dir, args.fmu_dir, outputs=outputs,
+                        progress=_progress_wanted(args))
+    if run.metrics_error:
+        print(f"passive-arm run: no metrics.json: {_one_line(run.metrics_error)}",
+              file=sys.stderr)
+    result = run.result
     if not result.ok:
+        simulated = result.time[-1] if len(result.time) else 0.0
         print(f"passive-arm run: {scenario.name} FAILED at t = {simulated:.6g} s: "
               f"{_one_line(result.error)}; partial results in {out_dir}", file=sys.stderr)
         return EXIT_FAILED_RUN
@@ -164,24 +103,16 @@ def _run(args) -> int:
 
 # -- list ----------------------------------------------------------------------------------
 
-def _add_list(subparsers) -> None:
-    parser = subparsers.add_parser("list", help="list the scenarios, actuators and FMUs "
-                                                "with their variables")
-    parser.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
-                        help=f"FMU build folder, built when stale (default {DEFAULT_FMU_DIR})")
-    parser.set_defaults(func=_list)
-
-
 def _first_sentence(text: str, width: int = 110) -> str:
     text = re.split(r"(?<=\.)\s+(?=[A-Z])", " ".join(text.split()), maxsplit=1)[0]
     return text if len(text) <= width else text[:width - 3] + "..."
 
 
 def _list(args) -> int:
-    from passive_arm.fmus.build import build_all
     from passive_arm.engine.fmi import model_description, unit_of
     from passive_arm.engine.scenario import (ACTUATOR_DIR, SCENARIO_DIR, ScenarioError,
-                                        load_scenario, read_toml)
+                                             load_scenario, read_toml)
+    from passive_arm.fmus.build import build_all
 
     print(f"Scenarios ({SCENARIO_DIR}):")
     for path in sorted(SCENARIO_DIR.glob("*.toml")):
@@ -211,41 +142,194 @@ def _list(args) -> int:
     return 0
 
 
-# -- entry point ---------------------------------------------------------------------------
+# -- studies -------------------------------------------------------------------------------
 
-def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The argument parser; the module of ``command`` (if it is one of
-    :data:`COMMAND_MODULES`) is imported to add its real parser."""
+def _paper(args) -> int:
+    """A run that fails (the vertical plane may) is part of the report, not an error."""
+    from passive_arm.studies.paper import run_paper
+
+    run_paper(args.out, args.fmu_dir, args.overrides, progress=_progress_wanted(args),
+              animate=args.animate, extras=args.extras, tune=args.tune,
+              stop_time=args.stop_time, log=_log(args))
+    return 0
+
+
+def _actuators(args) -> int:
+    from passive_arm.studies.actuators import VARIANTS, run_actuators
+
+    run_actuators(args.out, args.fmu_dir, args.overrides, stop_time=args.stop_time,
+                  progress=_progress_wanted(args), log=_log(args),
+                  variants=VARIANTS if args.variants else ())
+    return 0
+
+
+def _sweep(args) -> int:
+    """Run it, print the summary table; 1 if every run failed."""
+    from passive_arm.studies.sweep import read_rows, run_sweep
+    from passive_arm.studies.sweep_file import CSV_NAME, load_sweep
+
+    sweep = load_sweep(args.sweep_file)
+    out_dir = args.out if args.out is not None else DEFAULT_OUT / "sweeps" / sweep.name
+    summary = run_sweep(sweep, out_dir, workers=args.workers or os.cpu_count() or 1,
+                        scheduler=args.scheduler,
+                        resume=args.resume, progress=not args.quiet, fmu_dir=args.fmu_dir)
+    print(summary.table)
+    print(f"{summary.runs} runs ({summary.executed} executed, {summary.failed} failed) in "
+          f"{summary.wall_time_s:.1f} s, {summary.runs_per_minute:.1f} runs/min; results in "
+          f"{out_dir}")
+    if summary.runs and summary.failed == summary.runs:
+        first = next(row["error"] for row in read_rows(out_dir / CSV_NAME))
+        print(f"error: all {summary.runs} runs failed; first error: {first}",
+              file=sys.stderr)
+        return EXIT_FAILED_RUN
+    return 0
+
+
+# -- interop -------------------------------------------------------------------------------
+
+def _export_ssp(args) -> int:
+    from passive_arm.interop.export import export_ssp_command
+
+    print(export_ssp_command(args.scenario, args.overrides, args.fmu_dir, args.out,
+                             warn=_warn(args)))
+    return 0
+
+
+def _export_fmu(args) -> int:
+    from passive_arm.interop.export import export_fmu_command
+
+    print(export_fmu_command(args.scenario, args.overrides, args.fmu_dir, args.out,
+                             warn=_warn(args)))
+    return 0
+
+
+def _warn(args):
+    return lambda message: print(f"passive-arm {args.command}: note: {message}",
+                                 file=sys.stderr)
+
+
+# -- developer tools -----------------------------------------------------------------------
+
+def _bench(args) -> int:
+    from passive_arm.devtools.bench import bench, format_table
+
+    if args.repeat < 1:
+        raise ValueError(f"--repeat = {args.repeat} must be >= 1")
+    report = bench(args.out, args.fmu_dir, repeat=args.repeat, quick=args.quick,
+                   long_run=args.long_run, sweep=not args.no_sweep, cases=args.cases,
+                   log=lambda text: print(text, file=sys.stderr, flush=True))
+    print(format_table(report))
+    print(f"bench.json in {args.out}")
+    return 0
+
+
+# -- the parser ----------------------------------------------------------------------------
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
     parser = argparse.ArgumentParser(
         prog="passive-arm",
         description="FMI co-simulation of a three-link passive manipulator with brakes")
-    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    _add_build(subparsers)
-    _add_run(subparsers)
-    _add_list(subparsers)
-    available = [entry for entry in COMMAND_MODULES
-                 if importlib.util.find_spec(entry[1]) is not None]
-    for name, module_name, _help in available:
-        if name == command:
-            module = importlib.import_module(module_name)
-            if hasattr(module, "add_parser"):
-                module.add_parser(subparsers)
-    for name, _module, help_text in available:
-        if name not in subparsers.choices:
-            subparsers.add_parser(name, help=help_text).set_defaults(
-                func=lambda _args, n=name: _unavailable(n))
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    build = commands.add_parser("build", help="build every FMU (only those whose sources "
+                                              "changed)")
+    build.add_argument("--out", type=Path, default=DEFAULT_FMU_DIR,
+                       help=f"FMU folder (default {DEFAULT_FMU_DIR})")
+    build.add_argument("--force", action="store_true", help="rebuild every FMU")
+    build.set_defaults(func=_build)
+
+    run = commands.add_parser("run", help="run one scenario; write results.csv, run.json, "
+                                          "metrics.json and figures")
+    run.add_argument("scenario", help="scenario TOML file, or the name of a shipped "
+                                      "scenario (see `passive-arm list`)")
+    run.add_argument("--out", type=Path, default=None,
+                     help=f"output folder (default {DEFAULT_OUT}/<scenario name>)")
+    _add_overrides(run)
+    _add_fmu_dir(run)
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--animate", action="store_true", help="also write arm.gif")
+    run.set_defaults(func=_run)
+
+    listing = commands.add_parser("list", help="list the scenarios, actuators and FMUs with "
+                                               "their variables")
+    _add_fmu_dir(listing)
+    listing.set_defaults(func=_list)
+
+    paper = commands.add_parser("paper", help="run the paper's experiment with every "
+                                              "controller and write report.md")
+    _add_study_arguments(paper, DEFAULT_OUT / "paper")
+    paper.add_argument("--animate", action="store_true", help="write arm.gif per run")
+    paper.add_argument("--no-extras", dest="extras", action="store_false",
+                       help="skip the scenarios beyond the paper")
+    paper.add_argument("--tune", action="store_true",
+                       help="also run the AFSC tuning search and report it")
+    paper.set_defaults(func=_paper)
+
+    actuators = commands.add_parser("actuators", help="run CSMC and AFSC with every "
+                                                      "actuator model and write a "
+                                                      "comparison report.md")
+    _add_study_arguments(actuators, DEFAULT_OUT / "actuators")
+    actuators.add_argument("--no-variants", dest="variants", action="store_false",
+                           help="skip the DC-motor variants that isolate causes")
+    actuators.set_defaults(func=_actuators)
+
+    sweep = commands.add_parser(
+        "sweep", help="run a parameter sweep / Monte Carlo study on Dask",
+        description="Run every co-simulation of a sweep file as a Dask task; write "
+                    "sweep.csv (a row per run, as runs finish), sweep.json and figures.")
+    sweep.add_argument("sweep_file", help="sweep TOML file, or the name of a shipped sweep")
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None,
+                       help="worker processes of the embedded local cluster "
+                            "(default: one per core)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="submit to an existing Dask scheduler instead")
+    sweep.add_argument("--out", type=Path, default=None,
+                       help=f"output folder (default {DEFAULT_OUT}/sweeps/<sweep name>)")
+    _add_fmu_dir(sweep)
+    sweep.add_argument("--resume", action="store_true",
+                       help="complete an existing sweep.csv, skipping its runs")
+    sweep.add_argument("--quiet", action="store_true", help="no progress line")
+    sweep.set_defaults(func=_sweep)
+
+    for name, default_out, function, help_text in (
+            ("export-ssp", "system.ssp", _export_ssp,
+             "write a scenario as an SSP 1.0 archive (libcosim-loadable, events as a "
+             "libcosim scenario file)"),
+            ("export-fmu", "ClosedLoop.fmu", _export_fmu,
+             "write a scenario's closed loop as one FMU (fmpy container FMU)")):
+        export = commands.add_parser(name, help=help_text)
+        export.add_argument("scenario", help="scenario TOML file or shipped scenario name")
+        export.add_argument("--out", type=Path, default=Path(default_out),
+                            help=f"file to write (default {default_out})")
+        _add_overrides(export, "override, as for `run` (repeatable)")
+        _add_fmu_dir(export)
+        export.set_defaults(func=function)
+
+    bench = commands.add_parser(
+        "bench", help="(developer tool) measure run speed, the plain-loop floor, the FMI "
+                      "route, libcosim, sweeps and memory against the targets",
+        description="Developer tool: benchmark of the co-simulation on this machine.")
+    bench.add_argument("--out", type=Path, default=DEFAULT_OUT / "bench",
+                       help=f"output folder of bench.json (default {DEFAULT_OUT}/bench)")
+    _add_fmu_dir(bench)
+    bench.add_argument("--repeat", type=int, default=5,
+                       help="timed rounds per case, each after a warm-up (default 5)")
+    bench.add_argument("--quick", action="store_true",
+                       help="tiny sizes (0.2 s runs, 2-run sweeps): a smoke test")
+    bench.add_argument("--long-run", type=float, default=None, metavar="SECONDS",
+                       help="simulated length of the long memory run (default 3600)")
+    bench.add_argument("--no-sweep", action="store_true", help="skip the sweep cases")
+    bench.add_argument("--cases", type=lambda text: text.split(","), default=None,
+                       metavar="A,B", help="run only these cases (default: all)")
+    bench.set_defaults(func=_bench)
     return parser
-
-
-def _unavailable(name: str) -> int:
-    raise ValueError(f"subcommand {name!r} is not available yet")
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    argv = sys.argv[1:] if argv is None else list(argv)
-    command = next((a for a in argv if not a.startswith("-")), None)
-    args = build_parser(command).parse_args(argv)
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else list(argv))
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:

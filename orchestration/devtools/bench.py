@@ -349,7 +349,8 @@ def _case_in_subprocess(name, fmu_dir, repeat, stop_time, record_interval=None) 
 # -- sweep (runs in this process; the workers are Dask's) ----------------------------------
 
 def sweep_throughput(fmu_dir, out_dir, runs, stop_time, workers) -> dict:
-    from passive_arm.studies.sweep import run_sweep, sweep_from_table
+    from passive_arm.studies.sweep import run_sweep
+    from passive_arm.studies.sweep_file import sweep_from_table
 
     table = {"name": f"bench-sweep-{workers}w", "scenario": PAPER_SCENARIO,
              "metrics": ["windows.whole.rms_error"],
@@ -588,48 +589,6 @@ def bench(out_dir, fmu_dir, repeat=5, quick=False, long_run=None, sweep=True,
     partial.write_text(json.dumps(report, indent=1, default=str))
     partial.replace(out_dir / JSON_NAME)
     return report
-
-
-# -- command line --------------------------------------------------------------------------
-
-def add_parser(subparsers) -> None:
-    """Register ``passive-arm bench``."""
-    from passive_arm.cli import DEFAULT_FMU_DIR, DEFAULT_OUT
-
-    parser = subparsers.add_parser(
-        "bench", help="measure run speed, the plain-loop floor, the FMI route, libcosim, "
-             "sweeps, memory",
-        description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT / "bench",
-                        help=f"output folder of bench.json (default {DEFAULT_OUT}/bench)")
-    parser.add_argument("--fmu-dir", type=Path, default=DEFAULT_FMU_DIR,
-                        help=f"FMU build folder, built when stale (default {DEFAULT_FMU_DIR})")
-    parser.add_argument("--repeat", type=int, default=5,
-                        help="timed repetitions per case after a warm-up (default 5)")
-    parser.add_argument("--quick", action="store_true",
-                        help="tiny sizes (0.2 s runs, 2-run sweeps): a smoke test")
-    parser.add_argument("--long-run", type=float, default=None, metavar="SECONDS",
-                        help="simulated length of the long memory run (default 3600)")
-    parser.add_argument("--no-sweep", action="store_true", help="skip the sweep cases")
-    parser.add_argument("--cases", type=lambda text: text.split(","), default=None,
-                        metavar="A,B", help="run only these cases (default: all of "
-                                            f"{', '.join(CASE_DESCRIPTIONS)})")
-    parser.set_defaults(func=command)
-
-
-def command(args) -> int:
-    if args.repeat < 1:
-        raise ValueError(f"--repeat = {args.repeat} must be >= 1")
-
-    def log(text):
-        print(text, file=sys.stderr, flush=True)
-
-    report = bench(args.out, args.fmu_dir, repeat=args.repeat, quick=args.quick,
-                   long_run=args.long_run, sweep=not args.no_sweep, cases=args.cases,
-                   log=log)
-    print(format_table(report))
-    print(f"bench.json in {args.out}")
-    return 0
 
 
 def _case_main(argv=None) -> int:

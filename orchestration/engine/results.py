@@ -1,8 +1,8 @@
 """The result of a co-simulation run, and writing it to an output folder.
 
-A run folder holds ``results.csv`` (time and every recorded signal), ``run.json`` (the
-resolved scenario, units, FMU checksums, package versions, wall time, status, error) and
-whatever the extra writers add (metrics, figures). Every file is written whole to a
+A run folder holds ``results.csv`` (time and every recorded signal) and ``run.json`` (the
+resolved scenario, units, FMU checksums, package versions, wall time, status, error);
+:mod:`passive_arm.studies.pipeline` adds the metrics and figures. Every file is written whole to a
 temporary name and renamed, so a reader never sees half a file. A failed run writes the
 samples it has, and ``run.json`` says ``"status": "failed"`` and until when they go.
 """
@@ -136,26 +136,12 @@ def run_record(result: RunResult) -> dict:
     return record
 
 
-def write_run(result: RunResult, out_dir, extra_writers=()) -> Path:
-    """Write a run's files into ``out_dir`` (created if needed).
-
-    Parameters
-    ----------
-    result : RunResult
-    out_dir : path
-    extra_writers : iterable of callables
-        Each called as ``writer(result, out_dir)`` after the run's own files, for metrics
-        and figures. Writers of a failed run are called too; they may skip it.
-
-    Returns
-    -------
-    Path
-        ``out_dir``.
-    """
+def write_run(result: RunResult, out_dir, results: bool = True) -> Path:
+    """Write ``run.json`` and (with ``results``) ``results.csv`` into ``out_dir`` (created
+    if needed); returns ``out_dir``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    write_whole(out_dir / RESULTS_FILE, results_csv(result))
+    if results:
+        write_whole(out_dir / RESULTS_FILE, results_csv(result))
     write_whole(out_dir / RUN_FILE, json.dumps(run_record(result), indent=1, default=str))
-    for writer in extra_writers:
-        writer(result, out_dir)
     return out_dir

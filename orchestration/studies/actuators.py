@@ -4,42 +4,27 @@ Runs the conventional sliding controller (CSMC) and the adaptive fuzzy sliding c
 (AFSC) of the paper scenario (``paper_csmc.toml``, ``paper_afsc.toml``) with every actuator
 fragment of ``orchestration/scenarios/actuators/`` (``direct``, the paper's assumption
 without an actuator FMU; ``ideal``; ``torque_loop``; ``dc_motor``, where the controller
-decides the motor voltage) and writes ``report.md``: the tracking metrics of
-:mod:`passive_arm.reporting.metrics`, the applied torque, current and voltage, the energy drawn
-from the supply, the current loop's design (crossover, margins) and, computed from those
-numbers, whether CSMC's chattering survives each actuator and at what voltage. The
-DC-motor variants of :data:`VARIANTS` each change one thing, to show what causes a cost.
-
-Energy: ``power`` is each actuator's electrical power (the IdealActuator's is the
-mechanical power τ ω; without an actuator FMU, τ1_cmd·qd1 is used). E_drawn = ∫ max(P, 0)
-dt (a supply that cannot take regenerated energy back), E_net = ∫ P dt, summed over the
-recorded samples (each sample's power held over the interval before it, which is exact
-for the DCMotor, whose ``power`` is the mean over its step).
+decides the motor voltage), each through the run pipeline, and writes ``report.md``
+(:mod:`passive_arm.reporting.actuator_report`). The DC-motor variants of :data:`VARIANTS`
+each change one thing, to show what causes a cost.
 """
 
 from __future__ import annotations
 
-import argparse
 import math
-import sys
 import time as wall_clock
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 from fmpy import read_model_description
-from matplotlib.figure import Figure
 
 from passive_arm.controller.current_loop import design_current_loop
-from passive_arm.cli import DEFAULT_FMU_DIR, add_study_arguments
-from passive_arm.cli import DEFAULT_OUT as CLI_DEFAULT_OUT
-from passive_arm.reporting.metrics import (HF_CUTOFF_HZ, compute_metrics, high_frequency_share,
-                                   total_variation, write_metrics)
-from passive_arm.reporting.plots import save_figure
-from passive_arm.reporting.report import CHATTER_HF_SHARE_MAX, after_last_event, fmt
+from passive_arm.engine.scenario import actuator_names
+from passive_arm.fmus.build import build_all
+from passive_arm.reporting.actuator_report import (ActuatorRun, actuator_numbers,
+                                                   write_comparison_figure, write_report)
+from passive_arm.studies.paper import load
+from passive_arm.studies.pipeline import METRICS, RESULTS, run_to_folder
 
-DEFAULT_OUT = CLI_DEFAULT_OUT / "actuators"
-ACTUATORS = ("direct", "ideal", "torque_loop", "dc_motor")
 CONTROLLERS = (("CSMC", "paper_csmc"), ("AFSC", "paper_afsc"))
 # Variants that isolate a cause: (controller, scenario, key, overrides, what changes).
 VARIANTS = (
@@ -53,89 +38,8 @@ VARIANTS = (
 """DC-motor variants run after the comparison, each changing one thing."""
 ZOOM_S = 0.25
 """Length of the zoomed figures (s), short enough to see single controller samples."""
-FIGSIZE_IN = (8.0, 7.5)
 # Nominal motor constants the controller's current loop is designed from.
 LOOP_PARAMETERS = ("motor_resistance", "motor_inductance", "current_loop_bandwidth")
-
-
-@dataclass
-class ActuatorRun:
-    """One controller × actuator run and its numbers."""
-
-    controller: str
-    actuator: str
-    variant: str
-    folder: str
-    status: str
-    error: str
-    metrics: dict
-    numbers: dict
-    result: object
-
-
-def peak_frequency(time, x, above_hz=HF_CUTOFF_HZ) -> float:
-    """Frequency (Hz) of the largest spectral line of detrended ``x`` above ``above_hz``."""
-    time, x = np.asarray(time, float), np.asarray(x, float)
-    if x.size < 4:
-        return math.nan
-    detrended = x - np.polyval(np.polyfit(time, x, 1), time)
-    magnitude = np.abs(np.fft.rfft(detrended))
-    freq = np.fft.rfftfreq(x.size, d=float(np.mean(np.diff(time))))
-    magnitude[freq <= above_hz] = 0.0
-    return float(freq[np.argmax(magnitude)]) if magnitude.any() else math.nan
-
-
-def high_frequency_rms(time, x, cutoff_hz=HF_CUTOFF_HZ) -> float:
-    """RMS of the part of ``x`` above ``cutoff_hz`` (linearly detrended, FFT mask)."""
-    time, x = np.asarray(time, float), np.asarray(x, float)
-    if x.size < 4:
-        return math.nan
-    detrended = x - np.polyval(np.polyfit(time, x, 1), time)
-    spectrum = np.fft.rfft(detrended)
-    freq = np.fft.rfftfreq(x.size, d=float(np.mean(np.diff(time))))
-    spectrum[freq <= cutoff_hz] = 0.0
-    return float(np.sqrt(np.mean(np.fft.irfft(spectrum, n=x.size) ** 2)))
-
-
-def energies(time, power) -> tuple[float, float]:
-    """(∫ max(P, 0) dt, ∫ P dt) in J, each sample held over the interval before it."""
-    time, power = np.asarray(time, float), np.asarray(power, float)
-    dt = np.diff(time)
-    return float(np.sum(np.maximum(power[1:], 0.0) * dt)), float(np.sum(power[1:] * dt))
-
-
-def actuator_numbers(result) -> dict:
-    """Applied torque, current, voltage and energy numbers of one run.
-
-    Keys: ``tau_max``, ``tau_rms``, ``tau_tv``, ``tau_hf_share``, ``tau_peak_hz`` (of the
-    torque applied to joint 1, N·m; the last its strongest line above the HF cut-off, Hz),
-    ``current_max``, ``current_rms`` (A), ``voltage_max``, ``voltage_rms``,
-    ``voltage_hf_rms``, ``voltage_hf_share`` (V), ``power_max`` (W), ``energy_drawn``,
-    ``energy_net`` (J). Electrical numbers are NaN without a motor.
-    """
-    s, time = result.signals, np.asarray(result.time, float)
-    has_actuator = "actuator.tau" in s
-    tau = np.asarray(s["actuator.tau" if has_actuator else "controller.tau1_cmd"], float)
-    if has_actuator:
-        power = np.asarray(s["actuator.power"], float)
-    else:
-        power = tau * np.asarray(s["plant.qd1"], float)
-    drawn, net = energies(time, power)
-    numbers = {"tau_max": float(np.max(np.abs(tau))), "tau_rms": float(np.sqrt(np.mean(tau ** 2))),
-               "tau_tv": total_variation(tau),
-               "tau_hf_share": high_frequency_share(time, tau),
-               "tau_peak_hz": peak_frequency(time, tau),
-               "power_max": float(np.max(power)), "energy_drawn": drawn, "energy_net": net}
-    for name in ("current", "voltage"):
-        x = np.asarray(s.get(f"actuator.{name}", np.zeros_like(time)), float)
-        motor = bool(np.any(x != 0.0))
-        numbers[f"{name}_max"] = float(np.max(np.abs(x))) if motor else math.nan
-        numbers[f"{name}_rms"] = float(np.sqrt(np.mean(x ** 2))) if motor else math.nan
-    voltage = np.asarray(s.get("actuator.voltage", np.zeros_like(time)), float)
-    motor = bool(np.any(voltage != 0.0))
-    numbers["voltage_hf_rms"] = high_frequency_rms(time, voltage) if motor else math.nan
-    numbers["voltage_hf_share"] = high_frequency_share(time, voltage) if motor else math.nan
-    return numbers
 
 
 def _controller_defaults(fmu_dir: Path) -> dict:
@@ -153,183 +57,27 @@ def current_loop_analysis(scenario: dict, fmu_dir: Path):
                                params["current_loop_bandwidth"])
 
 
-def write_comparison_figure(runs: list[ActuatorRun], path: Path, window=None) -> Path:
-    """Tracking error, applied torque, current and voltage of one controller's runs,
-    one line per actuator; ``window`` = (start, end) s zooms in."""
-    fig = Figure(figsize=FIGSIZE_IN, layout="constrained")
-    axes = fig.subplots(4, 1, sharex=True)
-    rows = (("tracking error e (rad)", "controller.e"),
-            ("torque applied to joint 1 (N·m)", None),
-            ("motor current (A)", "actuator.current"),
-            ("motor voltage (V)", "actuator.voltage"))
-    for ax, (label, signal) in zip(axes, rows):
-        ax.set_ylabel(label, fontsize=8)
-        ax.grid(True, alpha=0.3)
-        for run in runs:
-            s, time = run.result.signals, np.asarray(run.result.time)
-            name = signal or ("actuator.tau" if "actuator.tau" in s else "controller.tau1_cmd")
-            if name not in s or (signal and not np.any(s[name])):
-                continue
-            mask = slice(None) if window is None else (time >= window[0]) & (time <= window[1])
-            ax.plot(time[mask], np.asarray(s[name])[mask], linewidth=0.8,
-                    label=run.actuator, drawstyle="steps-pre" if window else "default")
-        if ax.lines:
-            ax.legend(fontsize=7, loc="upper right")
-    axes[-1].set_xlabel("time (s)")
-    span = "" if window is None else f", {window[0]:g}-{window[1]:g} s"
-    axes[0].set_title(f"{runs[0].controller} with each actuator{span}", fontsize=10)
-    return save_figure(fig, path)
-
-
 def run_one(controller: str, scenario_name: str, actuator: str, out_dir: Path,
             fmu_dir: Path, overrides=(), stop_time=None, progress=False,
             variant: tuple = ("", (), "")) -> ActuatorRun:
     """Run one controller with one actuator (and a variant's overrides); write its folder."""
-    from passive_arm.engine import master, results
-    from passive_arm.studies.paper import load
-
     key, variant_overrides, what = variant
     scenario = load(scenario_name, [*overrides, f"actuator={actuator}", *variant_overrides],
                     stop_time)
-    result = master.run(scenario, fmu_dir, progress=progress)
     folder = f"{scenario.name}-{actuator}" + (f"-{key}" if key else "")
-    results.write_run(result, out_dir / folder)
-    metrics = compute_metrics(result, scenario.to_dict())
-    write_metrics(metrics, out_dir / folder)
+    run = run_to_folder(scenario, out_dir / folder, fmu_dir, outputs=(RESULTS, METRICS),
+                        progress=progress, build=False)
+    result = run.result
     numbers = actuator_numbers(result) if len(result.time) > 1 else {}
     return ActuatorRun(controller, actuator, what, folder, result.status,
-                       result.error or "", metrics, numbers, result)
+                       result.error or "", run.metrics, numbers, result)
 
 
-def _table(header, rows) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
-            *("| " + " | ".join(row) + " |" for row in rows), ""]
-
-
-def metrics_rows(runs: list[ActuatorRun]) -> list[list[str]]:
-    """One report row per run."""
-    rows = []
-    for run in runs:
-        whole, n = run.metrics["windows"]["whole"], run.numbers
-        after = after_last_event(run.metrics)
-        actuator = run.actuator + (f" ({run.variant})" if run.variant else "")
-        rows.append([run.controller, actuator, run.status, fmt(whole["rms_error"]),
-                     fmt(after["max_abs_error"]), fmt(whole["settling_time"], 3),
-                     fmt(n["tau_max"], 3), fmt(n["tau_rms"], 3), fmt(n["tau_tv"], 4),
-                     fmt(n["tau_hf_share"], 3), fmt(n["tau_peak_hz"], 4),
-                     fmt(n["current_max"], 3),
-                     fmt(n["voltage_max"], 3), fmt(n["voltage_hf_rms"], 3),
-                     fmt(n["energy_drawn"], 4), fmt(n["energy_net"], 4)])
-    return rows
-
-
-METRICS_HEADER = ["controller", "actuator", "status", "rms e (rad)",
-                  "max abs e after payload (rad)", "settling (s)", "max abs tau (N·m)",
-                  "rms tau (N·m)", "TV tau (N·m)", "tau HF share", "tau peak >10 Hz (Hz)",
-                  "max abs i (A)",
-                  "max abs V (V)", "V RMS >10 Hz (V)", "E drawn (J)", "E net (J)"]
-
-
-def _chatter_sentence(numbers: dict, ideal: dict) -> str:
-    def chatters(share):
-        return share > CHATTER_HF_SHARE_MAX
-
-    verdict = "chatters" if chatters(numbers["tau_hf_share"]) else "does not chatter"
-    ideal_verdict = "chatters" if chatters(ideal["tau_hf_share"]) else "does not"
-    return (f"The torque applied to joint 1 {verdict} (HF share "
-            f"{fmt(numbers['tau_hf_share'], 3)}, threshold {CHATTER_HF_SHARE_MAX}; with the "
-            f"ideal actuator it {ideal_verdict}: {fmt(ideal['tau_hf_share'], 3)})")
-
-
-def findings(runs: list[ActuatorRun], supply_voltage: float) -> list[str]:
-    """Sentences computed from the numbers: what each actuator costs each controller."""
-    by = {(r.controller, r.actuator): r for r in runs
-          if r.status == "ok" and r.numbers and not r.variant}
-    lines = []
-    for controller, _ in CONTROLLERS:
-        ideal = by.get((controller, "ideal"))
-        if ideal is None:
-            continue
-        e_ideal = ideal.metrics["windows"]["whole"]["rms_error"]
-        for actuator in ("torque_loop", "dc_motor"):
-            run = by.get((controller, actuator))
-            if run is None:
-                lines.append(f"- {controller} + {actuator}: the run failed or is missing.")
-                continue
-            n, e = run.numbers, run.metrics["windows"]["whole"]["rms_error"]
-            line = (f"- {controller} + {actuator}: RMS error {fmt(e)} rad vs {fmt(e_ideal)} "
-                    f"rad with the ideal actuator ({fmt(e / e_ideal, 3)}x); energy drawn "
-                    f"{fmt(n['energy_drawn'], 4)} J electrical vs "
-                    f"{fmt(ideal.numbers['energy_drawn'], 4)} J mechanical with the ideal "
-                    f"actuator ({fmt(n['energy_drawn'] / ideal.numbers['energy_drawn'], 3)}x). "
-                    f"{_chatter_sentence(n, ideal.numbers)}, strongest line "
-                    f"{fmt(n['tau_peak_hz'], 4)} Hz; the motor voltage has "
-                    f"{fmt(n['voltage_hf_rms'], 3)} V RMS above {HF_CUTOFF_HZ:g} Hz, peak "
-                    f"|V| {fmt(n['voltage_max'], 3)} V (supply {supply_voltage:g} V), peak "
-                    f"current {fmt(n['current_max'], 3)} A")
-            lines.append(line + ".")
-    for run in runs:
-        base = by.get((run.controller, run.actuator))
-        if not run.variant or base is None or run.status != "ok" or not run.numbers:
-            continue
-        n, b = run.numbers, base.numbers
-        e, e_base = (r.metrics["windows"]["whole"]["rms_error"] for r in (run, base))
-        lines.append(
-            f"- {run.controller} + {run.actuator} with {run.variant}: RMS error {fmt(e)} rad "
-            f"(default {fmt(e_base)}), peak |tau| {fmt(n['tau_max'], 3)} N·m (default "
-            f"{fmt(b['tau_max'], 3)}), RMS tau {fmt(n['tau_rms'], 3)} N·m (default "
-            f"{fmt(b['tau_rms'], 3)}), energy drawn {fmt(n['energy_drawn'], 4)} J (default "
-            f"{fmt(b['energy_drawn'], 4)}), voltage RMS above {HF_CUTOFF_HZ:g} Hz "
-            f"{fmt(n['voltage_hf_rms'], 3)} V (default {fmt(b['voltage_hf_rms'], 3)}).")
-    return lines
-
-
-def write_report(out_dir: Path, runs: list[ActuatorRun], loop, figures: list[str],
-                 supply_voltage: float, description: str) -> Path:
-    """Write ``report.md``."""
-    lines = ["# Actuator dynamics: what they cost each controller", "",
-             "Scenario: the paper's (`paper_csmc.toml`, `paper_afsc.toml`) with the "
-             "actuator fragment of each row (`--set actuator=<name>`).", "",
-             description.strip(), "",
-             "## Metrics", "",
-             "e = q3 - q_ref; tau is the torque applied to joint 1 (the actuator's output, "
-             "or the command without an actuator FMU); HF share: power above "
-             f"{HF_CUTOFF_HZ:g} Hz; E drawn = ∫ max(P, 0) dt, E net = ∫ P dt (electrical, "
-             "mechanical for direct/ideal).", "",
-             *_table(METRICS_HEADER, metrics_rows(runs)),
-             "## Findings (computed)", "", *findings(runs, supply_voltage), ""]
-    failed = [r for r in runs if r.status != "ok"]
-    if failed:
-        lines += ["## Failed runs", "",
-                  *(f"- {r.controller} + {r.actuator}: {r.error}" for r in failed), ""]
-    if loop is not None:
-        lines += ["## Current loop of the voltage output (DC motor)", "",
-                  f"PI with back-EMF feed-forward, zero on the armature pole, sampled at "
-                  f"{loop.sample_time * 1e3:g} ms (analysed on the discretised loop with "
-                  "`control.margin`):", "",
-                  *_table(["kp (V/A)", "ki (V/(A·s))", "target crossover (Hz)",
-                           "crossover (Hz)", "phase margin (deg)", "gain margin",
-                           "phase crossover (Hz)"],
-                          [[fmt(loop.kp, 4), fmt(loop.ki, 4),
-                            fmt(loop.bandwidth_target / (2 * math.pi), 4),
-                            fmt(loop.crossover / (2 * math.pi), 4), fmt(loop.phase_margin, 4),
-                            fmt(loop.gain_margin, 4),
-                            fmt(loop.phase_crossover / (2 * math.pi), 4)]])]
-    lines += ["## Figures", "", *(f"![{f}]({f})" for f in figures), ""]
-    path = out_dir / "report.md"
-    partial = out_dir / ".report.md.partial"
-    partial.write_text("\n".join(lines))
-    partial.replace(path)
-    return path
-
-
-def run_actuators(out_dir=DEFAULT_OUT, fmu_dir=DEFAULT_FMU_DIR, overrides=(),
-                  stop_time=None, progress=False, log=None,
-                  actuators=ACTUATORS, variants=VARIANTS) -> Path:
-    """Every controller with every actuator, and the report; returns ``report.md``."""
-    from passive_arm.fmus.build import build_all
-    from passive_arm.studies.paper import load
-
+def run_actuators(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False, log=None,
+                  actuators=None, variants=VARIANTS) -> Path:
+    """Every controller with every actuator (default: every shipped actuator fragment), and
+    the report; returns ``report.md``."""
+    actuators = actuator_names() if actuators is None else actuators
     out_dir, fmu_dir = Path(out_dir), Path(fmu_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     build_all(fmu_dir)
@@ -371,24 +119,3 @@ def run_actuators(out_dir=DEFAULT_OUT, fmu_dir=DEFAULT_FMU_DIR, overrides=(),
     if log:
         log(f"report: {report} ({wall_clock.perf_counter() - started:.1f} s)")
     return report
-
-
-def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Register the ``actuators`` subcommand on an argparse subparsers object."""
-    parser = subparsers.add_parser(
-        "actuators", help="run CSMC and AFSC with every actuator model and write a "
-                          "comparison report.md", description=__doc__.splitlines()[0])
-    add_study_arguments(parser, DEFAULT_OUT)
-    parser.add_argument("--no-variants", dest="variants", action="store_false",
-                        help="skip the DC-motor variants that isolate causes")
-    parser.set_defaults(func=main)
-    return parser
-
-
-def main(args: argparse.Namespace) -> int:
-    """Entry point of ``passive-arm actuators``; 0 when the report was written."""
-    log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
-    run_actuators(args.out, args.fmu_dir, args.overrides, stop_time=args.stop_time,
-                  progress=not args.quiet, log=log,
-                  variants=VARIANTS if args.variants else ())
-    return 0

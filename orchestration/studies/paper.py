@@ -13,12 +13,10 @@ and adds its table to the report.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import itertools
 import math
-import sys
 import time as wall_clock
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -26,13 +24,14 @@ from pathlib import Path
 
 import numpy as np
 
-from passive_arm.cli import DEFAULT_FMU_DIR, add_study_arguments
-from passive_arm.cli import DEFAULT_OUT as CLI_DEFAULT_OUT
-from passive_arm.reporting.metrics import compute_metrics, write_metrics
-from passive_arm.reporting.plots import write_figures, write_overlays
+from passive_arm.engine.results import write_whole
+from passive_arm.engine.scenario import Scenario, load_scenario
+from passive_arm.fmus.build import build_all
+from passive_arm.reporting.metrics import compute_metrics
+from passive_arm.reporting.plots import write_overlays
 from passive_arm.reporting.report import CHATTER_HF_SHARE_MAX, RunEntry, fmt, write_report
+from passive_arm.studies.pipeline import ALL_OUTPUTS, ANIMATION, run_to_folder
 
-DEFAULT_OUT = CLI_DEFAULT_OUT / "paper"
 BASE_SCENARIO = "paper"
 
 
@@ -66,23 +65,6 @@ TUNE_GAMMAS = (0.07, 0.7, 7.0, 70.0)
 TUNE_WIDTHS = (0.25, 0.5, 1.0, 2.0)
 
 
-def _master():
-    from passive_arm.engine import master
-    return master
-
-
-def _results():
-    from passive_arm.engine import results
-    return results
-
-
-def build_fmus(fmu_dir: Path) -> Path:
-    """Build (or reuse) every FMU into ``fmu_dir``."""
-    from passive_arm.fmus.build import build_all
-    build_all(fmu_dir)
-    return fmu_dir
-
-
 def load(name: str, overrides=(), stop_time: float | None = None):
     """Load a scenario; with ``stop_time``, shortened to it with its events scaled.
 
@@ -90,10 +72,7 @@ def load(name: str, overrides=(), stop_time: float | None = None):
     of the run), which an ``experiment.stop_time`` override alone cannot: an event after
     the stop time is an error.
     """
-    from passive_arm.engine.scenario import Scenario
-
-    master = _master()
-    scenario = master.load_scenario(name, overrides)
+    scenario = load_scenario(name, overrides)
     if stop_time is None:
         return scenario
     if not (math.isfinite(stop_time) and stop_time > 0.0):
@@ -109,27 +88,21 @@ def load(name: str, overrides=(), stop_time: float | None = None):
 
 
 def run_one(spec: PaperRun, out_dir: Path, fmu_dir: Path, overrides=(), progress=False,
-            animate=False, keep_result=True, stop_time=None):
+            animate=False, stop_time=None):
     """Run one scenario and write its folder; return ``(RunEntry, RunResult)``."""
-    master = _master()
     scenario = load(spec.scenario, overrides, stop_time)
-    result = master.run(scenario, fmu_dir, progress=progress)
-    folder = out_dir / scenario.name
-    _results().write_run(result, folder)
-    metrics = compute_metrics(result, scenario.to_dict())
-    write_metrics(metrics, folder)
-    # A run that failed at once has nothing to draw; the report still lists it.
-    drawable = len(result.time) > 1
-    figures = write_figures(result, folder, label=spec.label) if drawable else []
-    if animate and drawable:
-        from passive_arm.reporting.animation import write_animation
-        figures.append(write_animation(result, folder / "arm.gif", label=spec.label))
-    entry = RunEntry(label=spec.label, role=spec.role, metrics=metrics,
+    outputs = (*ALL_OUTPUTS, ANIMATION) if animate else ALL_OUTPUTS
+    run = run_to_folder(scenario, out_dir / scenario.name, fmu_dir, outputs=outputs,
+                        label=spec.label, progress=progress, build=False)
+    result = run.result
+    if run.metrics is None:
+        raise ValueError(f"{spec.scenario}: no metrics: {run.metrics_error}")
+    entry = RunEntry(label=spec.label, role=spec.role, metrics=run.metrics,
                      scenario=scenario.to_dict(), folder=scenario.name,
-                     figures=[str(p.relative_to(out_dir)) for p in figures],
+                     figures=[str(p.relative_to(out_dir)) for p in run.figures],
                      status=result.status, error=result.error or "",
                      wall_time_s=result.wall_time_s)
-    return entry, (result if keep_result else None)
+    return entry, result
 
 
 def _final_value(result, name):
@@ -201,13 +174,14 @@ def tune_afsc(out_dir: Path, fmu_dir: Path, overrides=(), gammas=TUNE_GAMMAS,
         One per grid point: gamma, width, status, iae, rms_error, hf_share_u, tv_u,
         max_abs_u, eligible. Also written to ``out_dir / "tuning.csv"``.
     """
-    master = _master()
+    from passive_arm.engine.master import run
+
     rows = []
     for gamma, width in itertools.product(gammas, widths):
         point = [f"controller.gamma={gamma!r}"] + [f"controller.mf_width_{i}={width!r}"
                                                    for i in range(1, 6)]
         scenario = load("paper_afsc", [*overrides, *point], stop_time)
-        result = master.run(scenario, fmu_dir, progress=progress)
+        result = run(scenario, fmu_dir, progress=progress, build=False)
         w = compute_metrics(result, scenario.to_dict())["windows"]["whole"]
         hf = w["hf_share_u"]
         eligible = (result.status == "ok" and hf is not None and math.isfinite(hf)
@@ -222,7 +196,7 @@ def tune_afsc(out_dir: Path, fmu_dir: Path, overrides=(), gammas=TUNE_GAMMAS,
     writer = csv.DictWriter(stream, fieldnames=list(rows[0]))
     writer.writeheader()
     writer.writerows(rows)
-    _results().write_whole(out_dir / "tuning.csv", stream.getvalue())
+    write_whole(out_dir / "tuning.csv", stream.getvalue())
     return best, rows
 
 
@@ -243,8 +217,8 @@ def _tuning_lines(best, rows) -> list[str]:
     return lines + [""]
 
 
-def run_paper(out_dir=DEFAULT_OUT, fmu_dir=DEFAULT_FMU_DIR, overrides=(), progress=False,
-              animate=False, extras=True, tune=False, stop_time=None, log=print) -> Path:
+def run_paper(out_dir, fmu_dir, overrides=(), progress=False, animate=False, extras=True,
+              tune=False, stop_time=None, log=print) -> Path:
     """Run the reproduction and write ``report.md``; return its path.
 
     Parameters
@@ -271,7 +245,7 @@ def run_paper(out_dir=DEFAULT_OUT, fmu_dir=DEFAULT_FMU_DIR, overrides=(), progre
     log = log or (lambda _msg: None)
     started = wall_clock.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
-    build_fmus(fmu_dir)
+    build_all(fmu_dir)
     entries, results = [], {}
     for spec in PAPER_RUNS:
         entry, result = run_one(spec, out_dir, fmu_dir, overrides, progress, animate,
@@ -306,31 +280,3 @@ def run_paper(out_dir=DEFAULT_OUT, fmu_dir=DEFAULT_FMU_DIR, overrides=(), progre
             stream.write("\n".join(_tuning_lines(best, rows)))
     log(f"report: {report} ({wall_clock.perf_counter() - started:.1f} s)")
     return report
-
-
-def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Register the ``paper`` subcommand on an argparse subparsers object."""
-    parser = subparsers.add_parser(
-        "paper", help="run the paper's experiment with every controller and write "
-                      "report.md", description=__doc__.splitlines()[0])
-    add_study_arguments(parser, DEFAULT_OUT)
-    parser.add_argument("--animate", action="store_true", help="write arm.gif per run")
-    parser.add_argument("--no-extras", dest="extras", action="store_false",
-                        help="skip the scenarios beyond the paper")
-    parser.add_argument("--tune", action="store_true",
-                        help="also run the AFSC tuning search and report it")
-    parser.set_defaults(func=main)
-    return parser
-
-
-def main(args: argparse.Namespace) -> int:
-    """Entry point of ``passive-arm paper``; 0 when the report was written.
-
-    A run that fails (the vertical plane may) is part of the report, not an error.
-    """
-    log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
-    run_paper(args.out, args.fmu_dir, args.overrides,
-              progress=not args.quiet and sys.stderr.isatty(),
-              animate=args.animate, extras=args.extras, tune=args.tune,
-              stop_time=args.stop_time, log=log)
-    return 0

@@ -18,11 +18,14 @@ from distributed.diagnostics.plugin import WorkerPlugin
 
 @dataclass(frozen=True)
 class RunRequest:
-    """What a worker needs for one run: the resolved scenario and the metrics to return."""
+    """What a worker needs for one run: the resolved scenario, the metrics to return and
+    what of the run folder to send back besides ``run.json`` and ``metrics.json``
+    (:data:`passive_arm.studies.pipeline.RESULTS`, ``FIGURES``)."""
 
     run_id: str
     scenario: object
     metrics: tuple[str, ...]
+    keep: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -104,7 +107,10 @@ def flatten_metrics(metrics: dict, prefix: str = "") -> dict:
 
 
 def execute_run(request: RunRequest, fmu_source) -> dict:
-    """Run one co-simulation and compute its metrics (the Dask task).
+    """Run one co-simulation through the run pipeline (the Dask task).
+
+    The run folder is written into a temporary folder of the worker and sent back as
+    bytes, so the client can store it whether or not it sees the worker's files.
 
     Parameters
     ----------
@@ -115,22 +121,34 @@ def execute_run(request: RunRequest, fmu_source) -> dict:
     Returns
     -------
     dict
-        ``run_id``, ``status`` ("ok"/"failed"), ``error``, ``wall_time_s`` and ``metrics``
-        (the requested ones). Exceptions are returned as a failed outcome, not raised, so a
+        ``run_id``, ``status`` ("ok"/"failed"), ``error``, ``wall_time_s``, ``metrics``
+        (the requested ones, of a run that completed) and ``files`` (run folder file name
+        -> bytes). Exceptions are returned as a failed outcome, not raised, so a
         deterministic failure costs one run, not ``retries`` of them.
     """
-    from passive_arm.engine.master import run
-    from passive_arm.reporting.metrics import compute_metrics
+    from passive_arm.engine.scenario import Scenario
+    from passive_arm.studies.pipeline import METRICS, run_to_folder
 
     start = time.perf_counter()
-    outcome = {"run_id": request.run_id, "status": "failed", "error": "", "metrics": {}}
+    outcome = {"run_id": request.run_id, "status": "failed", "error": "", "metrics": {},
+               "files": {}}
     try:
-        # The client built the FMUs once; a worker only reads them.
-        result = run(request.scenario, fmu_source.resolve(), progress=False, build=False)
-        outcome["status"] = result.status
-        outcome["error"] = result.error or ""
-        if result.status == "ok":
-            computed = flatten_metrics(compute_metrics(result, request.scenario))
+        scenario = request.scenario
+        if isinstance(scenario, dict):
+            scenario = Scenario.from_dict(scenario)
+        with tempfile.TemporaryDirectory(prefix="passive-arm-run-") as scratch:
+            # The client built the FMUs once; a worker only reads them.
+            run = run_to_folder(scenario, Path(scratch) / request.run_id,
+                                fmu_source.resolve(), outputs=(METRICS, *request.keep),
+                                build=False)
+            outcome["files"] = {p.relative_to(run.folder).as_posix(): p.read_bytes()
+                                for p in sorted(run.folder.rglob("*")) if p.is_file()}
+        outcome["status"] = run.result.status
+        outcome["error"] = run.result.error or ""
+        if run.result.ok:
+            if run.metrics is None:
+                raise ValueError(f"no metrics: {run.metrics_error}")
+            computed = flatten_metrics(run.metrics)
             missing = [m for m in request.metrics if m not in computed]
             if missing:
                 numeric = sorted(k for k, v in computed.items()

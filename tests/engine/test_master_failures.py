@@ -94,11 +94,9 @@ def test_a_run_after_a_failed_one_is_unaffected(fmu_dir):
     np.testing.assert_array_equal(again.signals["plant.x"], fresh.signals["plant.x"])
 
 
-def test_write_run_of_an_ok_run_and_extra_writers(fmu_dir, tmp_path):
+def test_write_run_of_an_ok_run(fmu_dir, tmp_path):
     result = run(closed_loop_scenario(fmu_dir, "jacobi", 0.01, 0.1), fmu_dir)
-    seen = []
-    write_run(result, tmp_path, extra_writers=[lambda r, d: seen.append((r, d))])
-    assert seen == [(result, tmp_path)]
+    write_run(result, tmp_path)
     record = json.loads((tmp_path / RUN_FILE).read_text())
     assert record["status"] == "ok" and record["error"] is None
     assert "partial_results" not in record

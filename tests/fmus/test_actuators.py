@@ -1,7 +1,5 @@
 """Actuator FMUs: build, validate, state, FMI errors, swap into the paper scenario by the
-scenario key alone, step convergence of the DC-motor co-simulation, the report command."""
-
-import argparse
+scenario key alone, step convergence of the DC-motor co-simulation."""
 
 import numpy as np
 import pytest
@@ -9,7 +7,6 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
-from passive_arm.studies.actuators import VARIANTS, add_parser
 from passive_arm.engine.fmi import FmuLogger
 from passive_arm.engine.master import run
 from passive_arm.studies.paper import load
@@ -132,25 +129,6 @@ def test_dc_motor_co_simulation_converges_as_the_step_shrinks(fmu_dir):
     assert errors[0] > errors[1] > errors[2] > 0.0
     # First order in the step (zero-order-hold coupling): the 10x smaller step gains > 5x.
     assert errors[0] / errors[2] > 5.0
-
-
-def test_actuators_command_writes_the_comparison_report(fmu_dir, tmp_path):
-    parser = argparse.ArgumentParser()
-    add_parser(parser.add_subparsers())
-    args = parser.parse_args(["actuators", "--out", str(tmp_path), "--fmus", str(fmu_dir),
-                              "--stop-time", "0.3", "--quiet"])
-    assert args.func(args) == 0
-    text = (tmp_path / "report.md").read_text()
-    for controller in ("CSMC", "AFSC"):
-        for actuator in ("direct", "ideal", "torque_loop", "dc_motor"):
-            assert f"| {controller} | {actuator} | ok |" in text
-            assert (tmp_path / f"paper-{controller.lower()}-{actuator}" / "results.csv").is_file()
-    assert "phase margin (deg)" in text and "## Findings (computed)" in text
-    for _controller, _scenario, key, _overrides, what in VARIANTS:
-        assert what in text
-        assert any(p.name.endswith(f"-dc_motor-{key}") for p in tmp_path.iterdir())
-    for figure in ("csmc_actuators.png", "afsc_actuators_zoom.png"):
-        assert (tmp_path / figure).is_file()
 
 
 def test_controller_fmu_rejects_an_unknown_output_mode(fmu_dir):

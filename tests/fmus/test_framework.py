@@ -1,7 +1,6 @@
 """The FMU framework on a toy model: units, validation, state, error text."""
 
 import math
-import textwrap
 import zipfile
 
 import pytest

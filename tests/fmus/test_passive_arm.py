@@ -1,7 +1,6 @@
 """The PassiveArm FMU: interface, default experiment, validation, state, error text."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -1,7 +1,6 @@
 """The SlidingController FMU: interface, validation, stepping, state, error text."""
 
 import math
-from pathlib import Path
 
 import pytest
 from fmpy import extract, read_model_description

@@ -8,9 +8,9 @@ import pytest
 
 from passive_arm.engine.scenario import load_scenario
 
-from passive_arm.studies.sweep import (SweepFileError, _open_results, best_point, csv_columns,
-                                 expand_runs, load_sweep, run_id,
-                                 summarise, sweep_from_table)
+from passive_arm.studies.sweep import _open_results, best_point, summarise
+from passive_arm.studies.sweep_file import (SweepFileError, csv_columns, expand_runs,
+                                            load_sweep, run_id, sweep_from_table)
 
 BASE = {"scenario": "paper_afsc", "metrics": ["windows.whole.rms_error"]}
 

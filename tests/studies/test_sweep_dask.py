@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from passive_arm.studies.sweep import (_resolve, expand_runs, read_rows, run_sweep,
-                                 sweep_from_table)
+from passive_arm.studies.sweep import _resolve, read_rows, run_sweep
+from passive_arm.studies.sweep_file import expand_runs, sweep_from_table
 from passive_arm.studies.sweep_worker import FmuFolder, RunRequest, execute_run
 
 SHORT = ["experiment.stop_time=0.3", "events.0.time=0.15"]
@@ -94,6 +94,17 @@ def test_outputs_summary_figures_and_record(laws_by_payload):
     assert [line.split()[:3] for line in lines[2::len(METRICS)]] == [
         ["paper_csmc", "2", "0"], ["paper_afsc", "2", "0"]]
     assert record["summary"]["paper_afsc"]["metrics"][METRICS[0]]["n"] == 2
+
+
+def test_every_run_has_its_run_folder(laws_by_payload):
+    sweep, out, _summary = laws_by_payload
+    for row in read_rows(out / "sweep.csv"):
+        folder = out / "runs" / row["run_id"]
+        assert sorted(p.name for p in folder.iterdir()) == ["metrics.json", "run.json"]
+        record = json.loads((folder / "run.json").read_text())
+        assert record["status"] == row["status"]
+        metrics = json.loads((folder / "metrics.json").read_text())
+        assert repr(metrics["windows"]["whole"]["rms_error"]) == row["windows.whole.rms_error"]
 
 
 def test_resume_after_truncation_completes_without_duplicates(laws_by_payload, scheduler,
