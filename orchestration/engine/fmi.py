@@ -107,6 +107,24 @@ def _extracted(sha256: str, path: str) -> str:
     return folder
 
 
+class FmuFailure(Exception):
+    """An FMU failed during a run (raised inside the master's loop, reported as a failed
+    run).
+
+    ``status`` is the FMI status returned, or None when the call raised (``detail`` holds
+    why) or returned a non-finite value (``nonfinite``). ``time`` is NaN when the failure
+    happened while recording a sample (the master fills in the sample's time).
+    """
+
+    def __init__(self, component: str, call: str, status: int | None, time: float,
+                 nonfinite: bool = False, detail: str = ""):
+        super().__init__(component, call, status, time)
+        self.component, self.call, self.status = component, call, status
+        self.time, self.nonfinite, self.detail = time, nonfinite, detail
+        self.rows = None
+        self.steps_done = None
+
+
 class FmuFileError(ValueError):
     """An FMU file that cannot be read: not a zip archive, or no readable model description."""
 
