@@ -28,7 +28,9 @@ import math
 import warnings
 from typing import NamedTuple
 
+from ..plant.actuators.motor import MOTOR_PARAMETERS
 from ..plant.checks import positive
+from ..plant.parameters import Parameter, with_prefix
 
 # python-control (with scipy) is imported by the functions that use it: importing it takes
 # ~1.5 s, which every process using the controller paid, although only the voltage output
@@ -265,6 +267,12 @@ class VoltageOutputStage:
                                 positive("motor_current_max", current_max))
         self.design = None
 
+    @classmethod
+    def from_values(cls, values) -> "VoltageOutputStage":
+        """The stage built from :data:`OUTPUT_STAGE_PARAMETERS` values, by name."""
+        return cls(*(values[f"motor_{name}"] for name in STAGE_MOTOR_NAMES),
+                   bandwidth=values["current_loop_bandwidth"])
+
     def design_for(self, dt) -> CurrentLoopDesign:
         """The current-loop design for a sample period ``dt`` (s)."""
         return design_current_loop(self.resistance, self.inductance, dt, self.bandwidth,
@@ -293,3 +301,17 @@ class VoltageOutputStage:
     def set_state(self, state):
         """Restore a state from :meth:`get_state`."""
         self.loop.set_state(state)
+
+
+# The nominal motor constants the voltage output's current loop needs, in the order of
+# VoltageOutputStage's arguments.
+STAGE_MOTOR_NAMES = ("resistance", "inductance", "torque_constant", "back_emf_constant",
+                     "gear_ratio", "gear_efficiency", "voltage_max", "current_max")
+OUTPUT_STAGE_PARAMETERS = (
+    *with_prefix(sorted((p for p in MOTOR_PARAMETERS if p.name in STAGE_MOTOR_NAMES),
+                        key=lambda p: STAGE_MOTOR_NAMES.index(p.name)),
+                 "motor_", "voltage output: nominal "),
+    Parameter.positive("current_loop_bandwidth", 2 * math.pi * 100.0, "rad/s",
+                       "voltage output: crossover target of the current loop"),
+)
+"""The declared parameters of the voltage output stage (:meth:`VoltageOutputStage.from_values`)."""

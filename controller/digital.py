@@ -17,16 +17,30 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .fuzzy import FuzzySystem
-from .nominal import NominalModel
-from .reference import SinusoidReference
-from .sliding import LAW_NAMES, PAPER_GAMMA, PAPER_THETA0, make_law
-from .supervisor import PointToPointSupervisor, brake_commands
+from ..plant.arm import ARM_PARAMETERS, ArmParameters
+from ..plant.parameters import Parameter, checked, with_prefix
 from ..plant.reduced import CouplingSingularityError
+from .current_loop import OUTPUT_STAGE_PARAMETERS, VoltageOutputStage
+from .nominal import NominalModel
+from .reference import REFERENCE_PARAMETERS, SinusoidReference
+from .sliding import LAW, LAW_PARAMETERS, make_law
+from .supervisor import TARGETS, PointToPointSupervisor, brake_commands
 
 # Mode numbers: 1, 2, 3 track that joint's sinusoid; 0 runs the point-to-point supervisor.
 SUPERVISOR_MODE = 0
 MODES = (0, 1, 2, 3)
+MODE = Parameter.choice("mode", 3, ("point-to-point supervisor", "joint 1 tracks",
+                                    "joint 2 tracks", "joint 3 tracks"),
+                        "3/2/1: joint 3/2/1 tracks the sinusoid (the other passive joints "
+                        "braked); 0: point-to-point supervisor")
+VOLTAGE_OUTPUT = 1
+OUTPUT_MODE = Parameter.choice("output_mode", 0, ("torque", "voltage"),
+                               "0: torque output (tau1_cmd); 1: voltage output (voltage_cmd "
+                               "from a PI current loop on the input current)")
+PARAMETERS = (LAW, MODE, *LAW_PARAMETERS,
+              *with_prefix(ARM_PARAMETERS, "", "nominal model: "),
+              *REFERENCE_PARAMETERS, *TARGETS, OUTPUT_MODE, *OUTPUT_STAGE_PARAMETERS)
+"""Every declared parameter of the controller (:meth:`SlidingController.from_parameters`)."""
 
 MEASUREMENT_NAMES = ("q1", "q2", "q3", "qd1", "qd2", "qd3")
 
@@ -117,48 +131,37 @@ class SlidingController:
                                 False, 0.0, False, joint)
 
     @classmethod
-    def from_parameters(cls, law="afsc", mode=3, lambda_s=2.0, K=1.0, phi=0.1,
-                        gamma=PAPER_GAMMA, k_robust=0.0, theta0=PAPER_THETA0,
-                        mf_centers=(-1.5, -0.75, 0.0, 0.75, 1.5),
-                        mf_widths=(0.375,) * 5, tau_max=50.0, arm=None,
-                        ref_amplitude=0.5, ref_frequency=1.0, ref_offset=0.0,
-                        targets=(0.0, 0.0, 0.0), supervisor_options=None,
-                        min_coupling=None, output_stage=None):
-        """Build the controller from flat, named parameters.
+    def from_parameters(cls, supervisor_options=None, min_coupling=None, **values):
+        """Build the controller from its declared parameters (:data:`PARAMETERS`), by name;
+        the missing ones take their defaults.
 
         Parameters
         ----------
-        law : str
-            One of :data:`controller.sliding.LAW_NAMES`.
-        mode : int
-            See the class.
-        lambda_s, K, phi, gamma, k_robust, theta0, tau_max
-            Law parameters, see :mod:`controller.sliding`.
-        mf_centers, mf_widths : sequence of float
-            Input sets of the fuzzy system on S, rad/s.
-        arm : plant.arm.ArmParameters, optional
-            Nominal arm (default: the paper's arm in a horizontal plane).
-        ref_amplitude, ref_frequency, ref_offset : float
-            Sinusoid reference (rad, rad/s, rad).
-        targets : sequence of 3 float
-            Point-to-point targets (q1, q2, q3), rad.
         supervisor_options : dict, optional
-            Keyword arguments of :class:`PointToPointSupervisor` besides ``targets``.
+            Keyword arguments of :class:`PointToPointSupervisor` besides its targets.
         min_coupling : float, optional
             Singularity threshold of the nominal model (default: its own).
-        output_stage : VoltageOutputStage, optional
-            Voltage output stage (default: torque output).
+        **values
+            ``law`` (a code or a name of :data:`controller.sliding.LAW_NAMES`), ``mode``,
+            the law parameters, the nominal arm (``l1`` ...), the reference (``ref_*``),
+            the targets (``target_q1..3``), ``output_mode`` (1: voltage output) and its
+            stage's ``motor_*`` and ``current_loop_bandwidth``.
+
+        Raises
+        ------
+        ValueError
+            Naming an unknown parameter or the first invalid value.
         """
-        if law not in LAW_NAMES:
-            raise ValueError(f"law = {law!r} is unknown; known laws: {LAW_NAMES}")
-        fuzzy = FuzzySystem(mf_centers, mf_widths)
-        sliding_law = make_law(law, lambda_s, K=K, phi=phi, gamma=gamma,
-                               k_robust=k_robust, theta0=theta0, fuzzy=fuzzy,
-                               tau_max=tau_max)
-        nominal = NominalModel(arm, min_coupling=min_coupling)
-        reference = SinusoidReference(ref_amplitude, ref_frequency, ref_offset)
-        supervisor = PointToPointSupervisor(targets, **(supervisor_options or {}))
-        return cls(sliding_law, mode, nominal, reference, supervisor, output_stage)
+        values = checked(PARAMETERS, values)
+        law = make_law({p.name: values[p.name] for p in (LAW, *LAW_PARAMETERS)})
+        arm = ArmParameters(**{p.name: values[p.name] for p in ARM_PARAMETERS})
+        reference = SinusoidReference(*(values[p.name] for p in REFERENCE_PARAMETERS))
+        supervisor = PointToPointSupervisor([values[p.name] for p in TARGETS],
+                                            **(supervisor_options or {}))
+        stage = (VoltageOutputStage.from_values(values)
+                 if values["output_mode"] == VOLTAGE_OUTPUT else None)
+        return cls(law, values["mode"], NominalModel(arm, min_coupling=min_coupling),
+                   reference, supervisor, stage)
 
     def step(self, t, dt, q1, q2, q3, qd1, qd2, qd3, current=0.0):
         """Sample the measurements at ``t`` and compute the outputs held over ``dt``.

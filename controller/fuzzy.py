@@ -7,8 +7,8 @@ membership itself, so the crisp output is
     y = sum_l theta_l mu_l(S) / sum_l mu_l(S) = theta^T phi(S)         (eq. 4.3, 4.15.1)
 
 with the regressor phi_l(S) = mu_l(S) / sum_m mu_m(S) (the phi_l sum to 1) and theta_l the
-output singleton centres. Sets are indexed in ascending order of S (VN N Z P VP), paired with
-the output centres (NL N Z P PL).
+output singleton centres. Sets are indexed in ascending order of S and named by
+:data:`SET_LABELS` (NL N Z P PL), each paired with the output centre of the same name.
 """
 
 from __future__ import annotations
@@ -16,8 +16,9 @@ from __future__ import annotations
 import math
 import operator
 
-INPUT_SET_NAMES = ("VN", "N", "Z", "P", "VP")
-OUTPUT_SET_NAMES = ("NL", "N", "Z", "P", "PL")
+SET_LABELS = ("NL", "N", "Z", "P", "PL")
+"""Names of the five sets, ascending in S: negative large, negative, zero, positive, positive
+large (the paper's names of the output centres; the input set of each pair has its name)."""
 
 # Below this sum of memberships the ratios lose precision (subnormal floats).
 _TINY = 1e-200
@@ -50,7 +51,7 @@ class FuzzySystem:
     Parameters
     ----------
     centers : sequence of float
-        Centres of the input sets, strictly ascending (VN N Z P VP for five sets).
+        Centres of the input sets, strictly ascending (NL N Z P PL for five sets).
     widths : sequence of float
         Standard deviations of the input sets (> 0), same length as ``centers``.
 

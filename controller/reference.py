@@ -8,6 +8,15 @@ from __future__ import annotations
 
 import math
 
+from ..plant.parameters import Parameter
+
+REFERENCE_PARAMETERS = (
+    Parameter.finite("ref_amplitude", 0.5, "rad", "sinusoid reference amplitude"),
+    Parameter.finite("ref_frequency", 1.0, "rad/s", "sinusoid reference angular frequency"),
+    Parameter.finite("ref_offset", 0.0, "rad", "sinusoid reference offset"),
+)
+"""The declared parameters of :class:`SinusoidReference` (its arguments, in order)."""
+
 
 def _finite(name, value):
     value = float(value)

@@ -33,15 +33,33 @@ import math
 import operator
 from typing import NamedTuple
 
-from .fuzzy import FuzzySystem
-from ..plant.checks import non_negative, positive
-
-LAW_NAMES = ("csmc", "boundary_layer", "afsc")
+from .fuzzy import SET_LABELS, FuzzySystem
+from ..plant.parameters import Parameter, checked, indexed
 
 # The paper's initial output centres θ̂0 (section 5), in ascending order NL N Z P PL.
 PAPER_THETA0 = (-0.3003, -0.3721, -0.0887, 1.3105, 7.2130)
 # The paper's adaptation constant (its "λ = 0.07" of eq. 4.15.2), here gamma.
 PAPER_GAMMA = 0.07
+# Input sets on S of the controller's defaults (the paper does not give them).
+DEFAULT_MF_CENTERS = (-1.5, -0.75, 0.0, 0.75, 1.5)
+DEFAULT_MF_WIDTHS = (0.375,) * 5
+
+SLOPE = Parameter.positive("lambda_s", 2.0, "1/s",
+                           "sliding surface slope, S = de/dt + lambda_s e")
+TORQUE_LIMIT = Parameter.positive("tau_max", 50.0, "N.m", "joint-1 torque limit")
+SWITCHING_GAIN = Parameter.positive("K", 1.0, "rad/s2",
+                                    "switching gain of CSMC and boundary-layer SMC")
+LAYER_THICKNESS = Parameter.positive("phi", 0.1, "rad/s", "boundary-layer thickness in S")
+ADAPTATION_RATE = Parameter.positive("gamma", PAPER_GAMMA, "1/s2",
+                 "AFSC adaptation constant, dtheta/dt = gamma S phi(S)")
+ROBUST_GAIN = Parameter.non_negative("k_robust", 0.0, "rad/s2",
+                                     "AFSC switching gain k (paper: 0 allowed)")
+THETA0 = indexed(Parameter.finite, "theta0", PAPER_THETA0, "rad/s2",
+                 "initial output centre {label} of the fuzzy system", SET_LABELS)
+MF_CENTERS = indexed(Parameter.finite, "mf_center", DEFAULT_MF_CENTERS, "rad/s",
+                     "centre of input set {label} (Gaussian) on S", SET_LABELS)
+MF_WIDTHS = indexed(Parameter.positive, "mf_width", DEFAULT_MF_WIDTHS, "rad/s",
+                    "standard deviation of input set {label}", SET_LABELS)
 
 
 def sgn(x):
@@ -91,13 +109,23 @@ class SlidingLaw:
     """
 
     name = ""
+    """The law's key in :data:`LAWS` (the ``law`` parameter's meaning)."""
+    label = ""
+    """Its name in reports."""
+    parameters = (SLOPE, TORQUE_LIMIT)
+    """The declared parameters the law is built from (:meth:`from_values`)."""
 
     def __init__(self, lambda_s, tau_max=math.inf):
-        self.lambda_s = positive("lambda_s", lambda_s)
+        self.lambda_s = SLOPE.check(lambda_s)
         tau_max = float(tau_max)
         if not tau_max > 0.0:
             raise ValueError(f"tau_max = {tau_max!r} must be > 0")
         self.tau_max = tau_max
+
+    @classmethod
+    def from_values(cls, values):
+        """The law built from its declared parameters' values, by name."""
+        return cls(**{p.name: values[p.name] for p in cls.parameters})
 
     def surface(self, e, ed):
         """Sliding variable S = ė + λ e (eq. 3.5), rad/s."""
@@ -169,10 +197,12 @@ class ConventionalSMC(SlidingLaw):
     """
 
     name = "csmc"
+    label = "CSMC"
+    parameters = (*SlidingLaw.parameters, SWITCHING_GAIN)
 
     def __init__(self, lambda_s, K, tau_max=math.inf):
         super().__init__(lambda_s, tau_max)
-        self.K = positive("K", K)
+        self.K = SWITCHING_GAIN.check(K)
 
     def reaching_term(self, s):
         return self.K * sgn(s), 0.0
@@ -197,11 +227,13 @@ class BoundaryLayerSMC(SlidingLaw):
     """
 
     name = "boundary_layer"
+    label = "boundary-layer SMC"
+    parameters = (*SlidingLaw.parameters, SWITCHING_GAIN, LAYER_THICKNESS)
 
     def __init__(self, lambda_s, K, phi, tau_max=math.inf):
         super().__init__(lambda_s, tau_max)
-        self.K = positive("K", K)
-        self.phi = positive("phi", phi)
+        self.K = SWITCHING_GAIN.check(K)
+        self.phi = LAYER_THICKNESS.check(phi)
 
     def reaching_term(self, s):
         return self.K * sat(s / self.phi), 0.0
@@ -227,6 +259,9 @@ class AdaptiveFuzzySMC(SlidingLaw):
     """
 
     name = "afsc"
+    label = "AFSC"
+    parameters = (*SlidingLaw.parameters, ADAPTATION_RATE, ROBUST_GAIN, *THETA0, *MF_CENTERS,
+                  *MF_WIDTHS)
 
     def __init__(self, lambda_s, fuzzy, theta0, gamma, k_robust=0.0, tau_max=math.inf):
         super().__init__(lambda_s, tau_max)
@@ -239,8 +274,8 @@ class AdaptiveFuzzySMC(SlidingLaw):
                 raise ValueError(f"theta0_{i} = {t!r} is not finite")
         self.fuzzy = fuzzy
         self.theta0 = theta0
-        self.gamma = positive("gamma", gamma)
-        self.k_robust = non_negative("k_robust", k_robust)
+        self.gamma = ADAPTATION_RATE.check(gamma)
+        self.k_robust = ROBUST_GAIN.check(k_robust)
         self.theta = list(theta0)
         self._phi = fuzzy.regressor(0.0)
 
@@ -257,6 +292,13 @@ class AdaptiveFuzzySMC(SlidingLaw):
         gain = self.gamma * dt * s
         self.theta = [t + gain * p for t, p in zip(self.theta, self._phi)]
 
+    @classmethod
+    def from_values(cls, values):
+        fuzzy = FuzzySystem([values[p.name] for p in MF_CENTERS],
+                            [values[p.name] for p in MF_WIDTHS])
+        return cls(values["lambda_s"], fuzzy, [values[p.name] for p in THETA0],
+                   values["gamma"], values["k_robust"], values["tau_max"])
+
     def reset(self):
         self.theta = list(self.theta0)
 
@@ -271,29 +313,26 @@ class AdaptiveFuzzySMC(SlidingLaw):
         self.theta = theta
 
 
-def make_law(name, lambda_s, K=1.0, phi=0.1, gamma=PAPER_GAMMA, k_robust=0.0,
-             theta0=PAPER_THETA0, fuzzy=None, tau_max=math.inf):
-    """Build a sliding law by name (one of :data:`LAW_NAMES`).
+LAWS = (ConventionalSMC, BoundaryLayerSMC, AdaptiveFuzzySMC)
+"""The registered laws; a law's ``law`` code is its index here."""
+LAW_NAMES = tuple(law.name for law in LAWS)
+LAW = Parameter.choice("law", LAW_NAMES.index("afsc"), LAW_NAMES,
+             "sliding law: " + ", ".join(f"{i} {law.label}" for i, law in enumerate(LAWS)))
+LAW_PARAMETERS = tuple({p.name: p for law in LAWS for p in law.parameters}.values())
+"""Every parameter of every law, once each, in the order the laws declare them."""
 
-    Every gain is validated whichever law is chosen, so a bad value is reported even
-    while it is unused (a scenario switching law would otherwise meet it later).
+
+def make_law(values):
+    """The law ``values["law"]`` (a code or a name of :data:`LAW_NAMES`) built from the
+    values of its parameters (missing ones take their defaults).
+
+    Every law's parameters are checked whichever law is chosen, so a bad value is reported
+    even while it is unused (a scenario switching law would otherwise meet it later).
 
     Raises
     ------
     ValueError
-        If ``name`` is unknown or a parameter is invalid; ``fuzzy`` is required for
-        ``afsc``.
+        Naming an unknown law, an unknown parameter or an invalid value.
     """
-    positive("K", K)
-    positive("phi", phi)
-    positive("gamma", gamma)
-    non_negative("k_robust", k_robust)
-    if name == "csmc":
-        return ConventionalSMC(lambda_s, K, tau_max)
-    if name == "boundary_layer":
-        return BoundaryLayerSMC(lambda_s, K, phi, tau_max)
-    if name == "afsc":
-        if fuzzy is None:
-            raise ValueError("law 'afsc' needs a fuzzy system (fuzzy = None)")
-        return AdaptiveFuzzySMC(lambda_s, fuzzy, theta0, gamma, k_robust, tau_max)
-    raise ValueError(f"law = {name!r} is unknown; known laws: {LAW_NAMES}")
+    values = checked((LAW, *LAW_PARAMETERS), values)
+    return LAWS[values["law"]].from_values(values)

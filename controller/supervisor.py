@@ -18,7 +18,12 @@ from __future__ import annotations
 
 import math
 
+from ..plant.parameters import Parameter
 from .reference import QuinticReference
+
+TARGETS = tuple(Parameter.finite(f"target_q{i}", 0.0, "rad", f"point-to-point target of joint {i}")
+                for i in (1, 2, 3))
+"""The declared targets ``target_q1..3`` of :class:`PointToPointSupervisor`."""
 
 # (brake2_cmd, brake3_cmd) for each controlled joint: 1 engaged, 0 released.
 BRAKES_FOR_JOINT = {3: (1.0, 0.0), 2: (0.0, 1.0), 1: (1.0, 1.0)}

@@ -128,6 +128,22 @@ def output(name, unit=None, description="", start=0.0, integer=False):
     return Variable(name, OUTPUT, start, unit, description, integer)
 
 
+def parameter_variables(parameters) -> tuple[Variable, ...]:
+    """The FMU parameters of a core's declared parameters
+    (:class:`passive_arm.plant.parameters.Parameter`)."""
+    return tuple(Variable(p.name, PARAMETER, p.default, p.unit, p.description, p.integer)
+                 for p in parameters)
+
+
+def actuator_variables(core_class, starts: dict) -> tuple[Variable, ...]:
+    """Every variable of an actuator FMU: the core's declared parameters, the actuator
+    interface's inputs (start values from ``starts``, else 0) and outputs."""
+    return (*parameter_variables(core_class.parameters),
+            *(input(s.name, starts.get(s.name, 0.0), s.unit, s.description)
+              for s in core_class.inputs()),
+            *(output(s.name, s.unit, s.description) for s in core_class.outputs()))
+
+
 class CoreSlave(Fmi2Slave):
     """Base class of every passive-arm FMU: declared variables mapped onto a core.
 
@@ -353,17 +369,16 @@ class CoreSlave(Fmi2Slave):
 class ActuatorSlave(CoreSlave):
     """Base of the actuator FMUs, which share one interface so a scenario swaps them by name.
 
-    Inputs ``command`` (N·m or V), ``omega`` (rad/s), ``q`` (rad); outputs ``tau`` (N·m),
-    ``current`` (A), ``voltage`` (V), ``power`` (W). Subclasses declare those variables
-    (their units and descriptions differ) and implement :meth:`make_actuator`; the core
-    has ``initialize``/``step(t, dt, command, omega, q)`` and the four output attributes.
+    A subclass sets :attr:`core_class` (a :class:`passive_arm.plant.actuators.base.Actuator`)
+    and ``variables = actuator_variables(core_class, starts)``; the core is built from its
+    declared parameters and stepped on the interface's inputs and outputs.
     """
 
-    def make_actuator(self):
-        raise NotImplementedError
+    core_class: ClassVar[type]
 
     def create_core(self):
-        self.core = self.make_actuator()
+        cls = self.core_class
+        self.core = cls.from_values({p.name: getattr(self, p.name) for p in cls.parameters})
         self.core.initialize(self.command, self.omega, self.q)
 
     def step_core(self, t, dt):

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import non_negative, positive
+from .parameters import Parameter, check_fields, declared, parameters_of
 
 
 @dataclass(frozen=True)
@@ -40,22 +40,18 @@ class ArmParameters:
         ``g * sin(inclination)``.
     """
 
-    l1: float = 1.51
-    l2: float = 1.3
-    l3: float = 1.2
-    m1: float = 1.0
-    m2: float = 0.75
-    m3: float = 0.65
-    g: float = 9.81
-    inclination: float = 0.0
+    l1: float = declared(Parameter.positive, 1.51, "m", "length of link 1")
+    l2: float = declared(Parameter.positive, 1.3, "m", "length of link 2")
+    l3: float = declared(Parameter.positive, 1.2, "m", "length of link 3")
+    m1: float = declared(Parameter.positive, 1.0, "kg", "brake mass at joint 2")
+    m2: float = declared(Parameter.positive, 0.75, "kg", "brake mass at joint 3")
+    m3: float = declared(Parameter.positive, 0.65, "kg", "end-effector mass at the tip, without payload")
+    g: float = declared(Parameter.non_negative, 9.81, "m/s2", "gravitational acceleration")
+    inclination: float = declared(Parameter.finite, 0.0, "rad", "plane of motion against the "
+                                  "horizontal; in-plane gravity g sin(inclination)")
 
     def __post_init__(self):
-        for name in ("l1", "l2", "l3", "m1", "m2", "m3"):
-            positive(name, getattr(self, name), "ArmParameters")
-        non_negative("g", self.g, "ArmParameters")
-        if not math.isfinite(self.inclination):
-            raise ValueError(f"ArmParameters: inclination = {self.inclination!r} "
-                             "must be finite")
+        check_fields(self)
 
     @property
     def g_plane(self) -> float:
@@ -63,19 +59,9 @@ class ArmParameters:
         return self.g * math.sin(self.inclination)
 
 
+ARM_PARAMETERS = parameters_of(ArmParameters)
+"""The arm's declared parameters (name, default, unit, meaning, range)."""
 
-# Unit and meaning of each ArmParameters field, for the interfaces that expose them.
-ARM_PARAMETER_INFO: dict[str, tuple[str, str]] = {
-    "l1": ("m", "length of link 1"),
-    "l2": ("m", "length of link 2"),
-    "l3": ("m", "length of link 3"),
-    "m1": ("kg", "brake mass at joint 2"),
-    "m2": ("kg", "brake mass at joint 3"),
-    "m3": ("kg", "end-effector mass at the tip, without payload"),
-    "g": ("m/s2", "gravitational acceleration"),
-    "inclination": ("rad", "plane of motion against the horizontal; in-plane gravity "
-                           "g sin(inclination)"),
-}
 
 def arm_constants(l1, l2, l3, m1, m2, m3, g_plane):
     """The configuration-independent products :func:`dynamics_terms` needs.

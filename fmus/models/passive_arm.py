@@ -4,11 +4,9 @@ import math
 
 from pythonfmu import DefaultExperiment
 
-from ..framework import CoreSlave, input, output, parameter
-from ...plant.arm import ARM_PARAMETER_INFO, ArmParameters
+from ..framework import CoreSlave, input, output, parameter, parameter_variables
+from ...plant.arm import ARM_PARAMETERS, ArmParameters
 from ...plant.simulator import PassiveArmSimulator
-
-ARM = ArmParameters()
 
 
 class PassiveArm(CoreSlave):
@@ -18,8 +16,7 @@ class PassiveArm(CoreSlave):
     # 2 s of joint 2 braked and link 3 swung through the coupling by the input's 2 N·m.
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=0.01)
     variables = (
-        *(parameter(name, getattr(ARM, name), *ARM_PARAMETER_INFO[name])
-          for name in ARM_PARAMETER_INFO),
+        *parameter_variables(ARM_PARAMETERS),
         parameter("q1_0", 0.0, "rad", "initial angle of link 1 (absolute)"),
         parameter("q2_0", 0.0, "rad", "initial angle of joint 2 (relative)"),
         parameter("q3_0", 0.0, "rad", "initial angle of joint 3 (relative)"),
@@ -79,7 +76,7 @@ class PassiveArm(CoreSlave):
         return math.inf if value == 0.0 else value
 
     def create_core(self):
-        arm = ArmParameters(**{name: getattr(self, name) for name in ARM_PARAMETER_INFO})
+        arm = ArmParameters(**{p.name: getattr(self, p.name) for p in ARM_PARAMETERS})
         self.core = PassiveArmSimulator(
             arm, brake2_capacity=self._capacity("brake2_capacity"),
             brake3_capacity=self._capacity("brake3_capacity"),

@@ -18,12 +18,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from PIL import Image
 
+from passive_arm.plant.arm import ArmParameters, joint_positions
 from passive_arm.reporting.metrics import controlled_joint
 
 FPS = 15
 FIGSIZE_IN = (4.6, 4.6)
 DPI = 80
-ARM_DEFAULTS = {"l1": 1.51, "l2": 1.3, "l3": 1.2, "m3": 0.65}
+ARM = ArmParameters()
 BRAKE_SIGNALS = {2: "controller.brake2_cmd", 3: "controller.brake3_cmd"}
 SLIP_SPEED = 1e-6
 """Joint speed (rad/s) above which an engaged brake is drawn as slipping."""
@@ -36,7 +37,8 @@ def _get(result, name, default=None):
 
 
 def joint_points(q1, q2, q3, l1, l2, l3):
-    """Plane positions of joint 1 (origin), joint 2, joint 3 and the tip.
+    """Plane positions of joint 1 (origin), joint 2, joint 3 and the tip
+    (:func:`passive_arm.plant.arm.joint_positions` at each sample).
 
     Returns
     -------
@@ -44,19 +46,16 @@ def joint_points(q1, q2, q3, l1, l2, l3):
         Shape (n, 4, 2) for n samples of the angles (rad); lengths in m.
     """
     q1, q2, q3 = (np.atleast_1d(np.asarray(q, float)) for q in (q1, q2, q3))
-    a12 = q1 + q2
-    a123 = a12 + q3
-    x = np.stack([np.zeros_like(q1), l1 * np.cos(q1), l1 * np.cos(q1) + l2 * np.cos(a12),
-                  l1 * np.cos(q1) + l2 * np.cos(a12) + l3 * np.cos(a123)], axis=1)
-    y = np.stack([np.zeros_like(q1), l1 * np.sin(q1), l1 * np.sin(q1) + l2 * np.sin(a12),
-                  l1 * np.sin(q1) + l2 * np.sin(a12) + l3 * np.sin(a123)], axis=1)
-    return np.stack([x, y], axis=2)
+    points = np.zeros((q1.size, 4, 2))
+    points[:, 1:, :] = np.array([joint_positions(a, b, c, l1, l2, l3)
+                                 for a, b, c in zip(q1, q2, q3)]).reshape(-1, 3, 2)
+    return points
 
 
 def tip_mass(scenario: dict, time) -> np.ndarray:
     """Tip mass m3 + payload_mass (kg) at each time, from start values and events."""
     plant = scenario.get("components", {}).get("plant", {})
-    m3 = float(plant.get("parameters", {}).get("m3", ARM_DEFAULTS["m3"]))
+    m3 = float(plant.get("parameters", {}).get("m3", ARM.m3))
     payload = np.full(np.shape(time), float(plant.get("start", {}).get("payload_mass", 0.0)))
     for event in sorted(scenario.get("events", []), key=lambda e: e["time"]):
         if "plant.payload_mass" in event["set"]:
@@ -110,7 +109,7 @@ def write_animation(result, path, label: str = "", fps: int = FPS) -> Path:
     if missing:
         raise ValueError(f"cannot animate: signals {missing} not recorded")
     scenario = _get(result, "scenario") or {}
-    params = {**ARM_DEFAULTS, **scenario.get("components", {}).get("plant", {})
+    params = {**vars(ARM), **scenario.get("components", {}).get("plant", {})
               .get("parameters", {})}
     idx = frame_indices(time, fps)
     points = joint_points(sig["plant.q1"][idx], sig["plant.q2"][idx], sig["plant.q3"][idx],

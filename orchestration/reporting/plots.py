@@ -18,12 +18,13 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from passive_arm.controller.fuzzy import SET_LABELS
 from passive_arm.reporting.metrics import controlled_joint, event_times
 
 FIGSIZE_IN = (8.0, 3.6)
 DPI = 110
 TORQUE_ZOOM_S = 0.5
-THETA_NAMES = ("NL", "N", "Z", "P", "PL")
+
 THETA_SIGNALS = tuple(f"controller.theta_{i}" for i in range(1, 6))
 LOG_FLOOR = 1e-8
 
@@ -142,7 +143,7 @@ def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
                [("controller.e", "e", "-")])
     if _is_adaptive(sig):
         single("theta.png", "Fuzzy output centres θ (update of eq. 4.15.2)", "θ (rad/s²)",
-               [(n, THETA_NAMES[i], "-") for i, n in enumerate(THETA_SIGNALS)])
+               [(n, SET_LABELS[i], "-") for i, n in enumerate(THETA_SIGNALS)])
     brakes = [n for n in ("controller.brake2_cmd", "controller.brake3_cmd") if n in sig]
     if brakes and any(np.ptp(np.asarray(sig[n], float)) > 0 for n in brakes):
         single("brakes.png", "Brake commands (1 engaged, 0 released)", "command (-)",

@@ -41,9 +41,11 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
-from .base import Actuator
-from ..checks import positive
-from .motor import RE40_HD160, MotorParameters
+from ..parameters import Parameter
+from .base import Actuator, Signal
+from .motor import MOTOR_PARAMETERS, RE40_HD160, MotorParameters
+
+MAX_SUBSTEP = Parameter.positive("max_substep", 5e-4, "s", "longest internal substep")
 
 
 class DCMotor(Actuator):
@@ -57,10 +59,17 @@ class DCMotor(Actuator):
         Longest internal substep (s), > 0.
     """
 
-    def __init__(self, motor: MotorParameters = RE40_HD160, max_substep: float = 5e-4):
+    parameters = (*MOTOR_PARAMETERS, MAX_SUBSTEP)
+    command = Signal("command", "V", "terminal voltage command")
+    notes = {"tau": "the gear's torque", "current": "armature current",
+             "voltage": "mean terminal voltage over the last step",
+             "power": "mean electrical power over the last step"}
+
+    def __init__(self, motor: MotorParameters = RE40_HD160,
+                 max_substep: float = MAX_SUBSTEP.default):
         super().__init__()
         self.motor = motor
-        self.max_substep = positive("max_substep", max_substep, "DCMotor")
+        self.max_substep = MAX_SUBSTEP.check(max_substep, "DCMotor")
         self._substeps_cache: dict[float, tuple] = {}
         self.i = 0.0
         self.theta = 0.0
@@ -207,8 +216,14 @@ class DCMotor(Actuator):
         self.voltage = volt_seconds / dt
         self.power = energy / dt
 
+    @classmethod
+    def from_values(cls, values):
+        motor = MotorParameters(**{p.name: values[p.name] for p in MOTOR_PARAMETERS})
+        return cls(motor, max_substep=values["max_substep"])
+
     def get_state(self):
-        return {**self.outputs(), "i": self.i, "theta": self.theta, "omega_r": self.omega_r}
+        return {**self.output_values(), "i": self.i, "theta": self.theta,
+                "omega_r": self.omega_r}
 
     def set_state(self, state):
         super().set_state(state)

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from ..parameters import Parameter
 from .base import Actuator
-from ..checks import positive
+
+TAU_MAX = Parameter.positive("tau_max", 100.0, "N.m", "torque limit")
 
 
 class IdealActuator(Actuator):
@@ -20,9 +22,13 @@ class IdealActuator(Actuator):
         Torque limit (N·m), > 0.
     """
 
-    def __init__(self, tau_max: float = 100.0):
+    parameters = (TAU_MAX,)
+    notes = {"current": "0 (no motor)", "voltage": "0 (no motor)",
+             "power": "the mechanical power tau * omega (lossless)"}
+
+    def __init__(self, tau_max: float = TAU_MAX.default):
         super().__init__()
-        self.tau_max = positive("tau_max", tau_max, "IdealActuator")
+        self.tau_max = TAU_MAX.check(tau_max, "IdealActuator")
 
     def step(self, t, dt, command, omega, q):
         self.check_inputs(dt, command, omega, q)

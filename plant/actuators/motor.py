@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from ..checks import non_negative, positive
+from ..parameters import Parameter, check_fields, declared, parameters_of
 
 
 @dataclass(frozen=True)
@@ -58,32 +58,35 @@ class MotorParameters:
         Total backlash of the gear at the joint (rad), >= 0.
     """
 
-    resistance: float = 1.16
-    inductance: float = 0.33e-3
-    torque_constant: float = 60.3e-3
-    back_emf_constant: float = 60.3e-3
-    rotor_inertia: float = 142e-7
-    gear_ratio: float = 160.0
-    gear_efficiency: float = 0.75
-    voltage_max: float = 48.0
-    current_max: float = 12.0
-    current_rated: float = 3.2
-    friction_coulomb: float = 0.8
-    friction_viscous: float = 0.5
-    gear_stiffness: float = 2.5e4
-    gear_damping: float = 5.0
-    backlash: float = 0.0
+    resistance: float = declared(Parameter.positive, 1.16, "Ohm", "terminal resistance R")
+    inductance: float = declared(Parameter.positive, 0.33e-3, "H", "terminal inductance L")
+    torque_constant: float = declared(Parameter.positive, 60.3e-3, "N.m/A", "motor torque constant k_t")
+    back_emf_constant: float = declared(Parameter.positive, 60.3e-3, "V.s/rad",
+                                        "motor back-EMF constant k_e")
+    rotor_inertia: float = declared(Parameter.positive, 142e-7, "kg.m2",
+                                    "motor rotor inertia J_m (joint sees J_m N^2)")
+    gear_ratio: float = declared(Parameter.positive, 160.0, "1",
+                                 "gear ratio N (motor speed / joint speed)")
+    gear_efficiency: float = declared(Parameter.bounded, 0.75, "1",
+                                      "gear efficiency eta (joint torque eta N k_t i)",
+                                      low=0.0, high=1.0, low_open=True)
+    voltage_max: float = declared(Parameter.positive, 48.0, "V", "supply voltage: terminal voltage "
+                                  "limited to +-voltage_max")
+    current_max: float = declared(Parameter.positive, 12.0, "A", "peak current limit of the drive")
+    current_rated: float = declared(Parameter.positive, 3.2, "A",
+                                    "rated continuous current (reported only)")
+    friction_coulomb: float = declared(Parameter.non_negative, 0.8, "N.m",
+                                       "Coulomb friction of motor and gear at the joint")
+    friction_viscous: float = declared(Parameter.non_negative, 0.5, "N.m.s/rad",
+                                       "viscous friction of motor and gear at the joint")
+    gear_stiffness: float = declared(Parameter.positive, 2.5e4, "N.m/rad",
+                                     "torsional stiffness of the gear at the joint")
+    gear_damping: float = declared(Parameter.non_negative, 5.0, "N.m.s/rad",
+                                   "structural damping of the gear at the joint")
+    backlash: float = declared(Parameter.non_negative, 0.0, "rad", "total gear backlash at the joint")
 
     def __post_init__(self):
-        for name in ("resistance", "inductance", "torque_constant", "back_emf_constant",
-                     "rotor_inertia", "gear_ratio", "gear_efficiency", "voltage_max",
-                     "current_max", "current_rated", "gear_stiffness"):
-            positive(name, getattr(self, name), "MotorParameters")
-        for name in ("friction_coulomb", "friction_viscous", "gear_damping", "backlash"):
-            non_negative(name, getattr(self, name), "MotorParameters")
-        if self.gear_efficiency > 1.0:
-            raise ValueError(f"MotorParameters: gear_efficiency = {self.gear_efficiency!r} "
-                             "must be <= 1")
+        check_fields(self)
 
     @property
     def torque_per_ampere(self) -> float:
@@ -135,24 +138,8 @@ class MotorParameters:
         return asdict(self)
 
 
-# Unit and description of every MotorParameters field, for interfaces that declare them.
-MOTOR_PARAMETER_INFO: dict[str, tuple[str, str]] = {
-    "resistance": ("Ohm", "terminal resistance R"),
-    "inductance": ("H", "terminal inductance L"),
-    "torque_constant": ("N.m/A", "motor torque constant k_t"),
-    "back_emf_constant": ("V.s/rad", "motor back-EMF constant k_e"),
-    "rotor_inertia": ("kg.m2", "motor rotor inertia J_m (joint sees J_m N^2)"),
-    "gear_ratio": ("1", "gear ratio N (motor speed / joint speed)"),
-    "gear_efficiency": ("1", "gear efficiency eta (joint torque eta N k_t i)"),
-    "voltage_max": ("V", "supply voltage: terminal voltage limited to +-voltage_max"),
-    "current_max": ("A", "peak current limit of the drive"),
-    "current_rated": ("A", "rated continuous current (reported only)"),
-    "friction_coulomb": ("N.m", "Coulomb friction of motor and gear at the joint"),
-    "friction_viscous": ("N.m.s/rad", "viscous friction of motor and gear at the joint"),
-    "gear_stiffness": ("N.m/rad", "torsional stiffness of the gear at the joint"),
-    "gear_damping": ("N.m.s/rad", "structural damping of the gear at the joint"),
-    "backlash": ("rad", "total gear backlash at the joint"),
-}
+MOTOR_PARAMETERS = parameters_of(MotorParameters)
+"""The motor's declared parameters (name, default, unit, meaning, range)."""
 
 RE40_HD160 = MotorParameters()
 """48 V, 150 W brushed DC servo (maxon RE 40 class) with a ratio-160 harmonic-drive-like gear."""

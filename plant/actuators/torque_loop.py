@@ -20,9 +20,19 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from ..parameters import Parameter
 from .base import Actuator
-from ..checks import positive
-from .motor import RE40_HD160, MotorParameters
+from .motor import MOTOR_PARAMETERS, RE40_HD160, MotorParameters
+
+NATURAL_FREQUENCY = Parameter.positive("natural_frequency", 2 * np.pi * 20.0, "rad/s",
+                                       "natural frequency wn of the torque loop")
+DAMPING_RATIO = Parameter.positive("damping_ratio", 0.7, "1",
+                                   "damping ratio zeta of the torque loop")
+TAU_MAX = Parameter.positive("tau_max", 100.0, "N.m",
+                             "torque limit (command and delivered torque)")
+# The motor constants behind the loop that its electrical outputs need.
+MOTOR_NAMES = ("resistance", "inductance", "torque_constant", "back_emf_constant",
+               "gear_ratio", "gear_efficiency")
 
 
 class TorqueLoopActuator(Actuator):
@@ -40,14 +50,19 @@ class TorqueLoopActuator(Actuator):
         The motor and gear behind the loop (default :data:`RE40_HD160`).
     """
 
-    def __init__(self, natural_frequency: float = 2 * np.pi * 20.0,
-                 damping_ratio: float = 0.7, tau_max: float = 100.0,
-                 motor: MotorParameters = RE40_HD160):
+    parameters = (NATURAL_FREQUENCY, DAMPING_RATIO, TAU_MAX,
+                  *(p for p in MOTOR_PARAMETERS if p.name in MOTOR_NAMES))
+    notes = {"current": "tau / (eta N k_t)", "voltage": "R i + L di/dt + k_e N omega",
+             "power": "voltage * current"}
+
+    def __init__(self, natural_frequency: float = NATURAL_FREQUENCY.default,
+                 damping_ratio: float = DAMPING_RATIO.default,
+                 tau_max: float = TAU_MAX.default, motor: MotorParameters = RE40_HD160):
         super().__init__()
         name = "TorqueLoopActuator"
-        self.natural_frequency = positive("natural_frequency", natural_frequency, name)
-        self.damping_ratio = positive("damping_ratio", damping_ratio, name)
-        self.tau_max = positive("tau_max", tau_max, name)
+        self.natural_frequency = NATURAL_FREQUENCY.check(natural_frequency, name)
+        self.damping_ratio = DAMPING_RATIO.check(damping_ratio, name)
+        self.tau_max = TAU_MAX.check(tau_max, name)
         self.motor = motor
         wn, zeta = self.natural_frequency, self.damping_ratio
         self.loop = control.tf([wn ** 2], [1.0, 2.0 * zeta * wn, wn ** 2])
@@ -92,8 +107,14 @@ class TorqueLoopActuator(Actuator):
                         + m.back_emf_per_joint_speed * omega)
         self.power = self.voltage * self.current
 
+    @classmethod
+    def from_values(cls, values):
+        motor = MotorParameters(**{name: values[name] for name in MOTOR_NAMES})
+        return cls(values["natural_frequency"], values["damping_ratio"], values["tau_max"],
+                   motor)
+
     def get_state(self):
-        return {**self.outputs(), "x": list(self.x)}
+        return {**self.output_values(), "x": list(self.x)}
 
     def set_state(self, state):
         super().set_state(state)

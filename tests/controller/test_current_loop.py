@@ -7,7 +7,8 @@ import pytest
 
 from passive_arm.controller.current_loop import CurrentLoop, VoltageOutputStage, design_current_loop
 from passive_arm.controller.digital import SlidingController
-from passive_arm.plant.actuators import RE40_HD160, DCMotor
+from passive_arm.plant.actuators.dc_motor import DCMotor
+from passive_arm.plant.actuators.motor import RE40_HD160
 
 M = RE40_HD160
 
@@ -104,7 +105,7 @@ def _stage(bandwidth=2 * math.pi * 100.0):
 
 def test_controller_voltage_output_turns_the_torque_demand_into_a_voltage():
     controller = SlidingController.from_parameters(law="afsc", mode=3, lambda_s=1.0,
-                                                   output_stage=_stage())
+                                                   output_mode=1)
     measured = (0.0, 0.0, 1.0, 0.3, 0.0, 0.0)
     preview = controller.preview(0.0, *measured)
     assert preview.voltage_cmd == pytest.approx(M.back_emf_per_joint_speed * 0.3)

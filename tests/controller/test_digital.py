@@ -107,7 +107,7 @@ def test_nan_measurement_is_named(index, name):
     (dict(gamma=0.0), "gamma"), (dict(gamma=-0.07, law="csmc"), "gamma"),
     (dict(law="pid"), "law"), (dict(mode=7), "mode"), (dict(mode=-1), "mode"),
     (dict(tau_max=-1.0), "tau_max"), (dict(ref_frequency=math.nan), "ref_frequency"),
-    (dict(targets=(0.0, 0.0, math.nan)), "target_q3"),
+    (dict(target_q3=math.nan), "target_q3"),
 ])
 def test_bad_parameters_are_named(kwargs, name):
     with pytest.raises(ValueError, match=name):
@@ -147,7 +147,9 @@ def test_afsc_tracks_a_sinusoid_on_link_3_with_joint_2_locked():
 
 def test_supervisor_positions_all_three_joints():
     targets = (0.5, -0.5, 0.8)
-    ctrl = SlidingController.from_parameters(law="boundary_layer", mode=0, targets=targets)
+    ctrl = SlidingController.from_parameters(law="boundary_layer", mode=0,
+                                             **dict(zip(("target_q1", "target_q2",
+                                                         "target_q3"), targets)))
     a = _closed_loop(ctrl, 10.0, (0.0, 0.0, 0.0))  # 3 moves of 3 s + dwell
     joint = a[:, 3]
     changes = [int(joint[i]) for i in range(1, len(joint)) if joint[i] != joint[i - 1]]

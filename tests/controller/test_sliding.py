@@ -6,8 +6,10 @@ import pytest
 
 from passive_arm.controller.fuzzy import FuzzySystem
 from passive_arm.controller.reference import SinusoidReference
-from passive_arm.controller.sliding import (PAPER_THETA0, AdaptiveFuzzySMC, BoundaryLayerSMC,
-                                ConventionalSMC, make_law, sat, sgn)
+from passive_arm.controller.sliding import (LAW, LAW_NAMES, LAW_PARAMETERS, LAWS,
+                                            PAPER_THETA0, AdaptiveFuzzySMC,
+                                            BoundaryLayerSMC, ConventionalSMC, make_law, sat,
+                                            sgn)
 
 FUZZY = FuzzySystem((-1.5, -0.75, 0.0, 0.75, 1.5), (0.375,) * 5)
 
@@ -171,20 +173,31 @@ def test_state_round_trip():
     assert law.theta == theta
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(name="afsc", lambda_s=0.0, fuzzy=FUZZY), "lambda_s"),
-    (dict(name="afsc", lambda_s=-1.0, fuzzy=FUZZY), "lambda_s"),
-    (dict(name="afsc", lambda_s=2.0, gamma=0.0, fuzzy=FUZZY), "gamma"),
-    (dict(name="csmc", lambda_s=2.0, gamma=-0.07), "gamma"),
-    (dict(name="csmc", lambda_s=2.0, K=0.0), "K"),
-    (dict(name="boundary_layer", lambda_s=2.0, phi=-1.0), "phi"),
-    (dict(name="afsc", lambda_s=2.0, k_robust=-0.1, fuzzy=FUZZY), "k_robust"),
-    (dict(name="afsc", lambda_s=2.0, theta0=(1.0, math.nan, 0, 0, 0), fuzzy=FUZZY),
-     "theta0_2"),
-    (dict(name="pid", lambda_s=2.0), "law"),
-    (dict(name="csmc", lambda_s=2.0, tau_max=0.0), "tau_max"),
-    (dict(name="csmc", lambda_s=math.nan), "lambda_s"),
+@pytest.mark.parametrize("values, name", [
+    (dict(law="afsc", lambda_s=0.0), "lambda_s"),
+    (dict(law="afsc", lambda_s=-1.0), "lambda_s"),
+    (dict(law="afsc", lambda_s=2.0, gamma=0.0), "gamma"),
+    (dict(law="csmc", lambda_s=2.0, gamma=-0.07), "gamma"),
+    (dict(law="csmc", lambda_s=2.0, K=0.0), "K"),
+    (dict(law="boundary_layer", lambda_s=2.0, phi=-1.0), "phi"),
+    (dict(law="afsc", lambda_s=2.0, k_robust=-0.1), "k_robust"),
+    (dict(law="afsc", lambda_s=2.0, theta0_2=math.nan), "theta0_2"),
+    (dict(law="pid", lambda_s=2.0), "law"),
+    (dict(law="csmc", lambda_s=2.0, tau_max=0.0), "tau_max"),
+    (dict(law="csmc", lambda_s=math.nan), "lambda_s"),
 ])
-def test_bad_parameters_are_rejected_by_name(kwargs, name):
+def test_bad_parameters_are_rejected_by_name(values, name):
     with pytest.raises(ValueError, match=name):
-        make_law(**kwargs)
+        make_law(values)
+
+
+def test_the_law_enumeration_and_parameters_are_derived_from_the_registered_laws():
+    assert LAW_NAMES == tuple(law.name for law in LAWS) == ("csmc", "boundary_layer",
+                                                            "afsc")
+    assert LAW.description == "sliding law: 0 CSMC, 1 boundary-layer SMC, 2 AFSC"
+    names = [p.name for p in LAW_PARAMETERS]
+    assert len(names) == len(set(names))
+    for law in LAWS:
+        assert {p.name for p in law.parameters} <= set(names)
+        built = make_law({"law": law.name})
+        assert type(built) is law

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from passive_arm.controller.digital import SlidingController
-from passive_arm.controller.sliding import LAW_NAMES
+from passive_arm.controller.digital import PARAMETERS as CONTROLLER_PARAMETERS
 from passive_arm.engine.fmi import model_description
 from passive_arm.engine.master import run
 from passive_arm.engine.scenario import Scenario, load_scenario
@@ -67,13 +67,7 @@ def monolithic(data: dict, fmu_dir, step: float) -> np.ndarray:
     plant.reset((p["q1_0"], p["q2_0"], p["q3_0"]), (p["qd1_0"], p["qd2_0"], p["qd3_0"]))
     plant.initialize(0.0, p["tau1"], p["brake2"], p["brake3"], p["payload_mass"])
     control = SlidingController.from_parameters(
-        law=LAW_NAMES[c["law"]], mode=c["mode"], lambda_s=c["lambda_s"], K=c["K"],
-        phi=c["phi"], gamma=c["gamma"], k_robust=c["k_robust"],
-        theta0=[c[f"theta0_{i}"] for i in range(1, 6)],
-        mf_centers=[c[f"mf_center_{i}"] for i in range(1, 6)],
-        mf_widths=[c[f"mf_width_{i}"] for i in range(1, 6)], tau_max=c["tau_max"],
-        arm=arm(c), ref_amplitude=c["ref_amplitude"], ref_frequency=c["ref_frequency"],
-        ref_offset=c["ref_offset"], targets=(c["target_q1"], c["target_q2"], c["target_q3"]))
+        **{p.name: c[p.name] for p in CONTROLLER_PARAMETERS if p.name in c})
     q3 = [plant.q[2]]
     for k in range(round(data["experiment"]["stop_time"] / step)):
         t = k * step

@@ -90,14 +90,13 @@ def second_build(tmp_path_factory):
     tree = SourceTree(*(shutil.copytree(p, root / p.name) for p in
                         (installed.plant, installed.controller, installed.fmus)))
     model = tree.fmus / "models" / "ideal_actuator.py"
-    text = model.read_text()
-    assert 'parameter("tau_max", 100.0' in text
-    model.write_text(text.replace('parameter("tau_max", 100.0', 'parameter("tau_max", 10.0'))
     core = tree.plant / "actuators" / "ideal.py"
     text = core.read_text()
-    assert "self.power = self.tau * omega" in text
-    core.write_text(text.replace("self.power = self.tau * omega",
-                                 "self.power = 2.0 * self.tau * omega"))
+    for old, new in (('positive("tau_max", 100.0', 'positive("tau_max", 10.0'),
+                     ("self.power = self.tau * omega", "self.power = 2.0 * self.tau * omega")):
+        assert old in text
+        text = text.replace(old, new)
+    core.write_text(text)
     return build_fmu(ModelSource(model), root / "fmus", tree)
 
 

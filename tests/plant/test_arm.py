@@ -143,6 +143,7 @@ def test_bad_parameters_name_the_field(field, value):
 def test_parameter_info_covers_every_field_once():
     from dataclasses import fields
 
-    from passive_arm.plant.arm import ARM_PARAMETER_INFO, ArmParameters
+    from passive_arm.plant.arm import ARM_PARAMETERS, ArmParameters
 
-    assert list(ARM_PARAMETER_INFO) == [f.name for f in fields(ArmParameters)]
+    assert [p.name for p in ARM_PARAMETERS] == [f.name for f in fields(ArmParameters)]
+    assert {p.name: p.default for p in ARM_PARAMETERS} == vars(ArmParameters())

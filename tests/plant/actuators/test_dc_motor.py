@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from passive_arm.plant.actuators import RE40_HD160, DCMotor, MotorParameters
+from passive_arm.plant.actuators.dc_motor import DCMotor
+from passive_arm.plant.actuators.motor import RE40_HD160, MotorParameters
 
 NO_FRICTION = dataclasses.replace(RE40_HD160, friction_coulomb=0.0)
 

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from passive_arm.plant.actuators import IdealActuator
+from passive_arm.plant.actuators.ideal import IdealActuator
 
 
 def test_torque_is_the_saturated_command_and_power_is_mechanical():

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from passive_arm.plant.actuators import RE40_HD160, TorqueLoopActuator
+from passive_arm.plant.actuators.motor import RE40_HD160
+from passive_arm.plant.actuators.torque_loop import TorqueLoopActuator
 
 
 def test_discretisation_matches_a_fine_step_reference():
