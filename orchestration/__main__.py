@@ -2,4 +2,6 @@
 
 from passive_arm.cli import main
 
-raise SystemExit(main())
+# The guard keeps a worker process that imports this module from running the command.
+if __name__ == "__main__":
+    raise SystemExit(main())

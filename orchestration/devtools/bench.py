@@ -56,6 +56,7 @@ TARGET_REAL_TIME_FACTOR = 30.0
 TARGET_FLOOR_RATIO = 3.0
 TARGET_SWEEP_SPEEDUP = 1.7
 TARGET_PEAK_RSS_MB = 200.0
+TARGET_CLI_PROCESS_S = 2.5
 # RSS growth of the long run over the short one allowed beyond its extra recorded samples.
 RSS_GROWTH_SLACK_MB = 10.0
 JSON_NAME = "bench.json"
@@ -74,6 +75,7 @@ CASE_DESCRIPTIONS = {
     "plain": "plain Python loop over the same cores, no FMI",
     "libcosim": "libcosim on the exported SSP (same FMUs)",
     "dc_motor": "paper scenario, master, actuator=dc_motor (3 FMUs)",
+    "cli": "whole CLI process: passive-arm run paper_afsc --quiet",
     "memory_short": "memory, short run, decimated recording",
     "memory_long": "memory, long run, decimated recording",
 }
@@ -294,6 +296,27 @@ def case_route(fmu_dir, repeat, stop_time):
             "steps": scenario.n_steps, "status": result.status}
 
 
+def case_cli(fmu_dir, repeat, stop_time):
+    """``passive-arm run`` of the paper scenario as a whole process (start-up, up-to-date
+    check, co-simulation, results, metrics, figures), after one untimed run."""
+    command = [sys.executable, "-m", "passive_arm", "run", PAPER_SCENARIO, "--quiet",
+               "--fmu-dir", str(Path(fmu_dir).resolve())]
+    command += [f"--set={o}" for o in length_overrides(stop_time)]
+    walls = []
+    with tempfile.TemporaryDirectory(prefix="passive_arm_bench_cli_") as scratch:
+        for i in range(repeat + 1):
+            started = time.perf_counter()
+            done = subprocess.run([*command, "--out", str(Path(scratch) / "run")],
+                                  capture_output=True, text=True, cwd=scratch)
+            if done.returncode != 0:
+                raise RuntimeError(f"passive-arm run failed: {done.stderr.strip()[-500:]}")
+            if i:
+                walls.append(time.perf_counter() - started)
+    scenario = _paper((), stop_time)
+    return {"walls_s": walls, "simulated_s": scenario.stop_time, "steps": scenario.n_steps,
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}
+
+
 def case_memory(fmu_dir, stop_time, record_interval):
     from passive_arm.engine.master import run
 
@@ -323,11 +346,13 @@ def _run_case(args) -> dict:
         out = case_plain(fmu_dir, repeat, stop)
     elif name == "libcosim":
         out = case_libcosim(fmu_dir, repeat, stop)
+    elif name == "cli":
+        out = case_cli(fmu_dir, repeat, stop)
     elif name in ("memory_short", "memory_long"):
         out = case_memory(fmu_dir, stop, args.record_interval)
     else:
         raise ValueError(f"unknown bench case {name!r}; known: {sorted(CASE_DESCRIPTIONS)}")
-    out["peak_rss_mb"] = _peak_rss_mb()
+    out.setdefault("peak_rss_mb", _peak_rss_mb())
     return out
 
 
@@ -431,6 +456,9 @@ def summarise(cases: dict, sweeps: dict) -> dict:
 
     target("paper wall <= 0.8 s (RTF >= 30)", paper_wall, TARGET_PAPER_WALL_S,
            paper_wall <= TARGET_PAPER_WALL_S)
+    cli_wall = _median(cases.get("cli", {}))
+    target("whole `passive-arm run` process <= 2.5 s", cli_wall, TARGET_CLI_PROCESS_S,
+           cli_wall <= TARGET_CLI_PROCESS_S)
     target("master / plain loop <= 3", derived["master_over_plain"], TARGET_FLOOR_RATIO,
            derived["master_over_plain"] <= TARGET_FLOOR_RATIO)
     target("master / libcosim <= 1", derived["master_over_libcosim"], 1.0,

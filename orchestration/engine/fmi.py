@@ -9,6 +9,7 @@ functions the master's loop calls directly.
 from __future__ import annotations
 
 import atexit
+import ctypes
 import hashlib
 import itertools
 import shutil
@@ -82,6 +83,52 @@ class FmuLogger:
     def text(self) -> str:
         """All messages so far, one per line: ``instance [status] message``."""
         return "\n".join(f"{inst} [{status}] {msg}" for inst, status, _cat, msg in self.messages)
+
+
+# -- pythonfmu's exit-time bug --------------------------------------------------------------
+# pythonfmu 0.7.0's wrapper library holds its interpreter helper in a static shared_ptr that
+# the C++ exit handlers destroy before the library's destructor assigns to it: a write into
+# freed heap memory, and a later free aborts the process ("corrupted double-linked list").
+# Python's atexit runs before the C exit handlers, so releasing the helper there, with the
+# library's own finalizePythonInterpreter(), while the static is alive, avoids it.
+PYTHONFMU_FINALIZER = "finalizePythonInterpreter"
+_FINALIZERS: dict[str, object] = {}
+
+
+def hold_finalizer(library) -> None:
+    """Remember the exit-time finalizer of a loaded FMU library (a ctypes CDLL), if it is a
+    pythonfmu one."""
+    function = getattr(library, PYTHONFMU_FINALIZER, None)
+    if function is not None:
+        function.restype, function.argtypes = None, []
+        _FINALIZERS.setdefault(library._name, function)
+
+
+def _mapped_pythonfmu_libraries() -> list[str]:
+    """FMU libraries in this process that others loaded (Linux: from /proc/self/maps)."""
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = {line.split(maxsplit=5)[-1].strip() for line in maps if ".so" in line}
+    except OSError:
+        return []
+    return sorted(p for p in paths if "/binaries/" in p and p.endswith(".so"))
+
+
+def finalize_python_fmus() -> None:
+    """Release every loaded pythonfmu library's interpreter helper (the atexit hook; also
+    callable before an ``os._exit``). Never raises."""
+    for path in _mapped_pythonfmu_libraries():
+        if path not in _FINALIZERS:
+            try:
+                hold_finalizer(ctypes.CDLL(path))
+            except OSError:
+                pass
+    for function in _FINALIZERS.values():
+        function()
+    _FINALIZERS.clear()
+
+
+atexit.register(finalize_python_fmus)
 
 
 def _file_key(path) -> tuple[str, int, int]:
@@ -181,6 +228,7 @@ class FmuInstance:
         self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=unzipped,
                                modelIdentifier=self.description.coSimulation.modelIdentifier,
                                instanceName=name)
+        hold_finalizer(self.slave.dll)
         functions = self.slave._functions  # the raw ctypes functions, no Python wrapper
         self.set_real = functions["fmi2SetReal"]
         self.get_real = functions["fmi2GetReal"]

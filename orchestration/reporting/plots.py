@@ -27,6 +27,25 @@ TORQUE_ZOOM_S = 0.5
 
 THETA_SIGNALS = tuple(f"controller.theta_{i}" for i in range(1, 6))
 LOG_FLOOR = 1e-8
+ENVELOPE_BINS = 2000
+"""A line of more samples is drawn as the minimum and maximum of this many bins: about two
+points per pixel column of a figure, so it looks the same and renders many times faster."""
+
+
+def envelope(t, y, bins: int = ENVELOPE_BINS):
+    """The samples of ``(t, y)`` a figure needs: in each of about ``bins`` equal runs of
+    samples, the smallest and largest value, in the order they occur (every sample when
+    there are fewer than ``2 bins``)."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    if t.size <= 2 * bins:
+        return t, y
+    width = t.size // bins
+    runs = y[:bins * width].reshape(bins, width)
+    start = np.arange(bins) * width
+    low, high = start + runs.argmin(axis=1), start + runs.argmax(axis=1)
+    keep = np.column_stack([np.minimum(low, high), np.maximum(low, high)]).ravel()
+    keep = np.concatenate([keep, np.arange(bins * width, t.size)])
+    return t[keep], y[keep]
 
 
 def _get(result, name, default=None):
@@ -107,7 +126,7 @@ def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
     def single(fname, title, ylabel, curves, drawstyle="default"):
         fig, ax = _new_axes(f"{title}, {label}{suffix}", ylabel)
         for name, legend, style in curves:
-            ax.plot(t, np.asarray(sig[name], float), style, linewidth=0.8, label=legend,
+            ax.plot(*envelope(t, sig[name]), style, linewidth=0.8, label=legend,
                     drawstyle=drawstyle)
         _mark_events(ax, events)
         if len(curves) > 1:
@@ -122,11 +141,12 @@ def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
         fig, ax = _new_axes(f"Point-to-point: joints, targets (dotted) and the reference of "
                             f"the joint being positioned, {label}{suffix}", "angle (rad)")
         for i in (1, 2, 3):
-            line, = ax.plot(t, sig[f"plant.q{i}"], linewidth=0.9, label=f"q{i}")
+            line, = ax.plot(*envelope(t, sig[f"plant.q{i}"]), linewidth=0.9, label=f"q{i}")
             ax.axhline(float(params.get(f"target_q{i}", 0.0)), color=line.get_color(),
                        linestyle=":", linewidth=0.9)
         if "controller.q_ref" in sig:
-            ax.plot(t, sig["controller.q_ref"], "k--", linewidth=0.7, label="q_ref")
+            ax.plot(*envelope(t, sig["controller.q_ref"]), "k--", linewidth=0.7,
+                    label="q_ref")
         ax.legend(fontsize=8, loc="best")
         written.append(save_figure(fig, out_dir / "tracking.png"))
     elif _has(sig, q_name, "controller.q_ref"):
@@ -190,7 +210,7 @@ def write_overlays(results: dict, out_dir, prefix: str = "overlay_") -> list[Pat
         if reference is not None:
             t, sig = _get(first, "time"), _get(first, "signals")
             if reference in sig:
-                ax.plot(t, sig[reference], "k--", linewidth=0.8, label="q_ref")
+                ax.plot(*envelope(t, sig[reference]), "k--", linewidth=0.8, label="q_ref")
         plotted = False
         for label, res in results.items():
             t = np.asarray(_get(res, "time"), float)
@@ -205,7 +225,7 @@ def write_overlays(results: dict, out_dir, prefix: str = "overlay_") -> list[Pat
                 mask = (t >= window[0]) & (t <= window[1])
                 t, y = t[mask], y[mask]
             status = _get(res, "status", "ok")
-            ax.plot(t, y, linewidth=0.8, alpha=0.85, drawstyle=drawstyle,
+            ax.plot(*envelope(t, y), linewidth=0.8, alpha=0.85, drawstyle=drawstyle,
                     label=label if status == "ok" else f"{label} ({status})")
             plotted = True
         if not plotted:

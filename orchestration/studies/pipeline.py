@@ -59,10 +59,30 @@ class RunFolder:
     metrics: dict | None = None
     metrics_error: str | None = None
     figures: list = field(default_factory=list)
+    _pending: tuple | None = None
 
     @property
     def ok(self) -> bool:
         return self.result.ok
+
+    def complete(self) -> "RunFolder":
+        """Wait for the figures still being drawn and put the folder in place (a folder
+        written with ``defer``); returns self."""
+        if self._pending is None:
+            return self
+        drawing, staging = self._pending
+        try:
+            for figures in drawing:
+                figures = figures.result() if hasattr(figures, "result") else figures
+                self.figures += figures if isinstance(figures, list) else [figures]
+            _swap_in(staging, self.folder)
+        except BaseException:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise
+        finally:
+            self._pending = None
+        self.figures = [self.folder / Path(p).relative_to(staging) for p in self.figures]
+        return self
 
 
 def _check_replaceable(folder: Path) -> None:
@@ -84,19 +104,25 @@ def _swap_in(staging: Path, folder: Path) -> None:
 
 
 def write_outputs(result: RunResult, folder: Path, outputs=ALL_OUTPUTS,
-                  label: str | None = None) -> RunFolder:
-    """Write a finished run's folder (as one set, see the module docstring)."""
+                  label: str | None = None, figure_worker=None,
+                  defer: bool = False) -> RunFolder:
+    """Write a finished run's folder (as one set, see the module docstring).
+
+    The figures are drawn by ``figure_worker`` (a
+    :class:`~passive_arm.reporting.figure_worker.FigureWorker`) while the rest is written,
+    or here when there is none. With ``defer`` the folder is put in place by
+    :meth:`RunFolder.complete`, so the caller can run the next co-simulation meanwhile.
+    """
     from passive_arm.reporting.metrics import compute_metrics, write_metrics
 
     folder = Path(folder)
     _check_replaceable(folder)
     folder.parent.mkdir(parents=True, exist_ok=True)
-    scenario = Scenario.from_dict(result.scenario)
-    written = RunFolder(scenario, result, folder)
+    written = RunFolder(Scenario.from_dict(result.scenario), result, folder)
     staging = Path(tempfile.mkdtemp(prefix=f".{folder.name}.new-", dir=folder.parent))
     try:
+        written._pending = (_draw(result, staging, outputs, label, figure_worker), staging)
         write_run(result, staging, results=RESULTS in outputs)
-        drawable = len(result.time) > 1
         if METRICS in outputs:
             try:
                 written.metrics = compute_metrics(result, result.scenario)
@@ -104,26 +130,38 @@ def write_outputs(result: RunResult, folder: Path, outputs=ALL_OUTPUTS,
                 written.metrics_error = str(exc)
             else:
                 write_metrics(written.metrics, staging)
-        if FIGURES in outputs and drawable:
-            from passive_arm.reporting.plots import write_figures
-
-            written.figures += write_figures(result, staging, label=label)
-        if ANIMATION in outputs and drawable:
-            from passive_arm.reporting.animation import write_animation
-
-            written.figures.append(write_animation(result, staging / "arm.gif",
-                                                   label=label or ""))
-        _swap_in(staging, folder)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    written.figures = [folder / p.relative_to(staging) for p in written.figures]
-    return written
+    return written if defer else written.complete()
+
+
+def _draw(result, staging, outputs, label, worker) -> list:
+    """Start (with a worker) or draw the figures; futures or lists of paths."""
+    if len(result.time) <= 1:
+        return []
+    jobs = []
+    if FIGURES in outputs:
+        if worker is not None:
+            jobs.append(worker.figures(result, staging, label=label))
+        else:
+            from passive_arm.reporting.plots import write_figures
+
+            jobs.append(write_figures(result, staging, label=label))
+    if ANIMATION in outputs:
+        path = staging / "arm.gif"
+        if worker is not None:
+            jobs.append(worker.animation(result, path, label=label or ""))
+        else:
+            from passive_arm.reporting.animation import write_animation
+
+            jobs.append(write_animation(result, path, label=label or ""))
+    return jobs
 
 
 def run_to_folder(scenario, out_dir, fmu_dir, overrides=(), outputs=ALL_OUTPUTS,
-                  label: str | None = None, progress=False, build: bool = True
-                  ) -> RunFolder:
+                  label: str | None = None, progress=False, build: bool = True,
+                  figure_worker=None, defer: bool = False) -> RunFolder:
     """Run one scenario and write its run folder.
 
     Parameters
@@ -146,6 +184,12 @@ def run_to_folder(scenario, out_dir, fmu_dir, overrides=(), outputs=ALL_OUTPUTS,
         As for :func:`passive_arm.engine.master.run`.
     build : bool
         Build stale FMUs first.
+    figure_worker : FigureWorker, optional
+        Draws the figures (a study running many runs passes one); without it, a run that
+        writes figures starts its own for the duration of the call.
+    defer : bool
+        With a ``figure_worker``: return while the figures are being drawn; the folder is
+        put in place by :meth:`RunFolder.complete`.
 
     Returns
     -------
@@ -161,5 +205,16 @@ def run_to_folder(scenario, out_dir, fmu_dir, overrides=(), outputs=ALL_OUTPUTS,
         raise ValueError("overrides apply when the scenario is loaded; got a loaded "
                          "scenario and overrides")
     _check_replaceable(Path(out_dir))
-    result = run(scenario, fmu_dir, progress=progress, build=build)
-    return write_outputs(result, out_dir, outputs, label)
+    own_worker = None
+    if figure_worker is None and ({FIGURES, ANIMATION} & set(outputs)):
+        from passive_arm.reporting.figure_worker import FigureWorker
+
+        # Started before the co-simulation: its imports overlap the run.
+        figure_worker = own_worker = FigureWorker()
+    try:
+        result = run(scenario, fmu_dir, progress=progress, build=build)
+        return write_outputs(result, out_dir, outputs, label, figure_worker,
+                             defer=defer and own_worker is None)
+    finally:
+        if own_worker is not None:
+            own_worker.close()

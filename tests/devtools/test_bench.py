@@ -10,7 +10,8 @@ from passive_arm.cli import main
 
 TARGETS = {"paper wall <= 0.8 s (RTF >= 30)", "master / plain loop <= 3",
            "master / libcosim <= 1", "sweep 2 workers / 1 worker >= 1.7",
-           "paper peak RSS < 200 MB", "long run RSS flat (growth <= extra record + 10 MB)"}
+           "paper peak RSS < 200 MB", "long run RSS flat (growth <= extra record + 10 MB)",
+           "whole `passive-arm run` process <= 2.5 s"}
 
 
 def test_bench_quick_writes_bench_json(tmp_path, capsys):
@@ -24,7 +25,7 @@ def test_bench_quick_writes_bench_json(tmp_path, capsys):
     for name, case in report["cases"].items():
         assert "error" not in case, (name, case)
         assert case["peak_rss_mb"] > 0.0
-    for name in ("paper", "paper_ideal", "plain", "dc_motor", "route"):
+    for name in ("paper", "paper_ideal", "plain", "dc_motor", "route", "cli"):
         walls = report["cases"][name]["walls_s"]
         assert len(walls) == 1 and walls[0] > 0.0
     assert report["cases"]["paper"]["actuator"] == "direct"
@@ -53,7 +54,8 @@ def test_summarise_derives_ratios_and_verdicts():
              "profile": {"steps": 1000, "timed_loop_s": [3.0],
                          "fmu_calls_s": {"plant": [1.0], "controller": [0.5]}},
              "memory_short": {"peak_rss_mb": 100.0, "recorded_mb": 1.0},
-             "memory_long": {"peak_rss_mb": 150.0, "recorded_mb": 2.0}}
+             "memory_long": {"peak_rss_mb": 150.0, "recorded_mb": 2.0},
+             "cli": {"walls_s": [2.0, 3.0, 2.4]}}
     sweeps = {"1": {"runs_per_minute": 10.0}, "2": {"runs_per_minute": 18.0}}
     summary = summarise(cases, sweeps)
     derived = summary["derived"]
@@ -72,4 +74,5 @@ def test_summarise_derives_ratios_and_verdicts():
                         "master / plain loop <= 3": False, "master / libcosim <= 1": True,
                         "sweep 2 workers / 1 worker >= 1.7": True,
                         "paper peak RSS < 200 MB": True,
-                        "long run RSS flat (growth <= extra record + 10 MB)": False}
+                        "long run RSS flat (growth <= extra record + 10 MB)": False,
+                        "whole `passive-arm run` process <= 2.5 s": True}
