@@ -22,11 +22,13 @@ instance was created with logging on; the instance can still be terminated and f
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import json
 import math
 import operator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, ClassVar
 from xml.etree.ElementTree import Element, SubElement
 
@@ -69,6 +71,34 @@ UNIT_DEFINITIONS: dict[str, dict[str, float]] = {
 }
 
 
+_FINALIZING: set[str] = set()
+
+
+def _finalize_at_exit(resources: str | None, identifier: str) -> None:
+    """Have the host's interpreter release this FMU library's interpreter helper at exit.
+
+    pythonfmu 0.7.0's library keeps that helper in a static shared_ptr which the C++ exit
+    handlers destroy before the library's destructor assigns to it: a write into freed heap
+    memory, and the host aborts at exit ("corrupted double-linked list"). The host's atexit
+    runs before those handlers; the library's own finalizePythonInterpreter() called there,
+    while the static is alive, avoids it. Done once per library, for any Python host.
+    """
+    if not resources:
+        return
+    binaries = Path(resources).parent / "binaries"
+    for library in sorted(binaries.glob(f"*/{identifier}.*")):
+        if str(library) in _FINALIZING:
+            return
+        try:
+            finalize = ctypes.CDLL(str(library)).finalizePythonInterpreter
+        except (OSError, AttributeError):
+            continue  # another platform's binary, or not a pythonfmu one
+        finalize.restype, finalize.argtypes = None, []
+        _FINALIZING.add(str(library))
+        atexit.register(finalize)
+        return
+
+
 def hold_entry_namespace(namespace: dict) -> None:
     """Take one reference to the namespace of an FMU's entry module; its last line calls this.
 
@@ -97,6 +127,8 @@ class Variable:
     description : str
     integer : bool
         Integer variable (e.g. a mode switch) instead of Real.
+    declared : Parameter, optional
+        The core's declaration of a parameter (its allowed range or values).
     """
 
     name: str
@@ -105,6 +137,7 @@ class Variable:
     unit: str | None = None
     description: str = ""
     integer: bool = False
+    declared: Any = None
 
     def __post_init__(self):
         if self.causality not in (PARAMETER, INPUT, OUTPUT):
@@ -131,7 +164,7 @@ def output(name, unit=None, description="", start=0.0, integer=False):
 def parameter_variables(parameters) -> tuple[Variable, ...]:
     """The FMU parameters of a core's declared parameters
     (:class:`passive_arm.plant.parameters.Parameter`)."""
-    return tuple(Variable(p.name, PARAMETER, p.default, p.unit, p.description, p.integer)
+    return tuple(Variable(p.name, PARAMETER, p.default, p.unit, p.description, p.integer, p)
                  for p in parameters)
 
 
@@ -162,6 +195,7 @@ class CoreSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        _finalize_at_exit(kwargs.get("resources"), type(self).__name__)
         self.core = None
         self.start_time = 0.0
         # value reference -> attribute name of the declared variables (fast get/set).

@@ -1,7 +1,11 @@
-"""Shared fixtures: one build of every FMU for the whole session, and the test helpers of
-``tests/support`` importable as ``support.*``."""
+"""Shared fixtures: one build of every FMU for the whole session, temporary files kept in
+the session's folder, and the test helpers of ``tests/support`` importable as
+``support.*``."""
 
+import multiprocessing.util
+import os
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -23,3 +27,22 @@ def fmu_dir(tmp_path_factory) -> Path:
 def fmu_paths(fmu_dir) -> dict[str, Path]:
     """Model identifier -> FMU file of the session's build."""
     return build_all(fmu_dir)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def temporary_files_in_the_session_folder(tmp_path_factory):
+    """Every temporary file of the session (unzipped FMUs, Dask scratch space, FMU bundles,
+    subprocesses' temporary files) goes under pytest's temporary folder, which pytest
+    removes: a test run leaves nothing in the system's temporary folder."""
+    # multiprocessing's own folder (removed by its exit handler, after pytest's cleanup) is
+    # made first, where it can still find it at exit.
+    multiprocessing.util.get_temp_dir()
+    folder = tmp_path_factory.mktemp("tmp")
+    saved = os.environ.get("TMPDIR"), tempfile.tempdir
+    os.environ["TMPDIR"] = tempfile.tempdir = str(folder)
+    yield folder
+    if saved[0] is None:
+        os.environ.pop("TMPDIR", None)
+    else:
+        os.environ["TMPDIR"] = saved[0]
+    tempfile.tempdir = saved[1]

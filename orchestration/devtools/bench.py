@@ -32,7 +32,7 @@ Cases
     ``sweep_1``/``sweep_2``  the same small sweep (paper AFSC, disturbance seeds) with 1
                     and 2 Dask workers (``passive_arm.studies.sweep.run_sweep``): runs per minute.
 
-Writes ``bench.json`` in ``--out`` and prints the table with the targets of issue 8.
+Writes ``bench.json`` in ``--out`` and prints the table with the targets.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Reference results: each FMU's default experiment, simulated and compared.
 
-Every model folder ``fmus/models/<name>/`` holds ``reference.csv``, the outputs of its
+Every model ``fmus/models/<name>.py`` has ``<name>_ref.csv`` beside it, the outputs of its
 default experiment (inputs at their start values), produced by :func:`simulate_default`
 from the FMU itself. The tests re-simulate every FMU and compare against it, so a change in
 behaviour is a failing test until the reference is regenerated on purpose with
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(description="Check or regenerate reference results")
     parser.add_argument("--update", action="store_true",
-                        help="overwrite each model's reference.csv with a fresh result")
+                        help="overwrite each model's <name>_ref.csv with a fresh result")
     parser.add_argument("models", nargs="*", help="model folder names (default: all)")
     args = parser.parse_args(argv)
     failures = 0

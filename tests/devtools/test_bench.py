@@ -5,6 +5,8 @@ what the benchmark reports, not what a test on a shared machine can check)."""
 import json
 import math
 
+import pytest
+
 from passive_arm.devtools.bench import CASE_DESCRIPTIONS, summarise
 from passive_arm.cli import main
 
@@ -14,6 +16,8 @@ TARGETS = {"paper wall <= 0.8 s (RTF >= 30)", "master / plain loop <= 3",
            "whole `passive-arm run` process <= 2.5 s"}
 
 
+@pytest.mark.slow
+@pytest.mark.libcosim
 def test_bench_quick_writes_bench_json(tmp_path, capsys):
     out = tmp_path / "bench"
     code = main(["bench", "--quick", "--repeat", "1", "--no-sweep", "--out", str(out),

@@ -91,6 +91,7 @@ def test_ssp_archive_is_readable_by_fmpy(master, fmu_dir, tmp_path, fmu_paths):
         assert components[name].source == f"resources/{component.fmu}.fmu"
 
 
+@pytest.mark.libcosim
 def test_libcosim_runs_the_exported_ssp_like_the_master(master, fmu_dir, tmp_path, fmu_paths):
     scenario = _short_paper()
     ssp = export_ssp(scenario, fmu_paths, tmp_path / "paper.ssp")

@@ -18,9 +18,9 @@ HOST_SOURCE = Path(__file__).parents[1] / "support" / "native_fmi_host.c"
 LIBPYTHON = Path(sysconfig.get_config_var("LIBDIR") or "") / (
     sysconfig.get_config_var("INSTSONAME") or "")
 
-pytestmark = pytest.mark.skipif(
+pytestmark = [pytest.mark.native_host, pytest.mark.skipif(
     not sys.platform.startswith("linux") or shutil.which("gcc") is None
-    or not LIBPYTHON.is_file(), reason="needs Linux, gcc and a shared libpython")
+    or not LIBPYTHON.is_file(), reason="needs Linux, gcc and a shared libpython")]
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,8 @@ import zipfile
 import fmpy
 import pytest
 
+pytestmark = pytest.mark.slow
+
 
 # Run by both interpreters. It must not import anything of this repository.
 DRIVER = textwrap.dedent('''

@@ -1,7 +1,11 @@
 """``passive-arm actuators``: every controller with every actuator, and the report."""
 
+import pytest
+
 from passive_arm.cli import main
 from passive_arm.studies.actuators import VARIANTS
+
+pytestmark = pytest.mark.slow
 
 
 def test_actuators_command_writes_the_comparison_report(fmu_dir, tmp_path):

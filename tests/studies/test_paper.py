@@ -10,6 +10,8 @@ from passive_arm.reporting import report
 from passive_arm.studies import paper
 from passive_arm.reporting.report import NOT_REPRODUCED, REPRODUCED
 
+pytestmark = pytest.mark.slow
+
 STOP_TIME_S = 3.0
 
 

@@ -20,6 +20,8 @@ from passive_arm.studies.sweep import _resolve, read_rows, run_sweep
 from passive_arm.studies.sweep_file import expand_runs, sweep_from_table
 from passive_arm.studies.sweep_worker import FmuFolder, RunRequest, execute_run
 
+pytestmark = pytest.mark.slow
+
 SHORT = ["experiment.stop_time=0.3", "events.0.time=0.15"]
 METRICS = ["windows.whole.rms_error", "windows.after_0.15s.rms_error", "windows.whole.tv_u",
            "windows.whole.max_abs_u"]
