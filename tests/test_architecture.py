@@ -71,7 +71,11 @@ def test_the_distribution_installs_one_import_package():
     assert {name.split(".")[0] for name in config["packages"]} == {"passive_arm"}
     listed = set(config["packages"])
     packages = {name for name, path in MODULES.items() if path.name == "__init__.py"}
-    assert listed == packages, "pyproject's package list differs from the folders"
+    assert packages <= listed, f"not in pyproject's package list: {packages - listed}"
+    # The other entries are the data folders (no code), installed with the package.
+    for name in listed - packages:
+        folder = FOLDERS["passive_arm"].joinpath(*name.split(".")[1:])
+        assert folder.is_dir() and not list(folder.glob("*.py")), name
     assert Path(passive_arm.__file__).parent == FOLDERS["passive_arm"]
 
 
