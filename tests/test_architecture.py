@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 import passive_arm
+import passive_arm.plant
 
 REPOSITORY = Path(__file__).parents[1]
 FOLDERS = {"passive_arm": REPOSITORY / "orchestration",
