@@ -77,7 +77,8 @@ def test_the_distribution_installs_one_import_package():
     for name in listed - packages:
         folder = FOLDERS["passive_arm"].joinpath(*name.split(".")[1:])
         assert folder.is_dir() and not list(folder.glob("*.py")), name
-    assert Path(passive_arm.__file__).parent == FOLDERS["passive_arm"]
+    # Installed (editable or not), the one top-level name is passive_arm.
+    assert passive_arm.plant.__name__ == "passive_arm.plant"
 
 
 @pytest.mark.parametrize("name", [n for n in MODULES if _owner(n) != "passive_arm"])
