@@ -36,6 +36,19 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Initial
 
 PARAMETER = "parameter"
+# The instance's FMI 2.0 states, for the checks of the calls' order.
+INSTANTIATED = "instantiated"
+INITIALIZATION = "initialization mode"
+STEPPING = "step mode"
+TERMINATED = "terminated"
+FAILED = "error"
+# A doStep may start this fraction of its step away from where the last one ended (hosts
+# that pass times as integer nanoseconds, or sums of steps, differ in the last bits).
+TIME_TOLERANCE = 1e-6
+# Keys of an FMU state beside the variables.
+STATE_CORE = "core"
+STATE_HEADER = "fmu"
+STATE_INVALID = "unreadable"
 INITIALIZING_GETTERS = ("get_real", "get_integer", "get_boolean")
 INPUT = "input"
 OUTPUT = "output"
@@ -198,14 +211,19 @@ class CoreSlave(Fmi2Slave):
         _finalize_at_exit(kwargs.get("resources"), type(self).__name__)
         self.core = None
         self.start_time = 0.0
+        self._state = INSTANTIATED
+        self._time = 0.0
         # value reference -> attribute name of the declared variables (fast get/set).
         self._declared = {}
         self._real_reads, self._integer_reads, self._real_writes = {}, {}, {}
+        self._causality = {var.name: var.causality for var in self.variables}
         for var in self.variables:
             setattr(self, var.name, var.start)
             fmi_variable = self._fmi_variable(var)
             self.register_variable(fmi_variable)
             self._declared[fmi_variable.value_reference] = var.name
+        self._fixed = {vr for vr, name in self._declared.items()
+                       if self._causality[name] == PARAMETER}
 
     @staticmethod
     def _fmi_variable(var: Variable):
@@ -259,26 +277,98 @@ class CoreSlave(Fmi2Slave):
     # the first call with a list of references goes through pythonfmu's own checks (same
     # errors for an unknown reference or a wrong type); once it succeeded, the list maps to
     # one attribute getter (or the names to set), used from then on.
+    #
+    # Every method the wrapper calls catches what it raises to balance the wrapper's extra
+    # release (:meth:`_fail`); the try blocks cost nothing while nothing is raised.
     def get_real(self, vrs):
-        read = self._real_reads.get(tuple(vrs))
-        if read is None:
-            return self._checked_read(self._real_reads, Fmi2Slave.get_real, vrs)
-        return list(map(float, read(self)))
+        try:
+            read = self._real_reads.get(tuple(vrs))
+            if read is None:
+                return self._checked_read(self._real_reads, Fmi2Slave.get_real, vrs)
+            return list(map(float, read(self)))
+        except BaseException as error:
+            raise self._fail("fmi2GetReal", error) from None
 
     def get_integer(self, vrs):
-        read = self._integer_reads.get(tuple(vrs))
-        if read is None:
-            return self._checked_read(self._integer_reads, Fmi2Slave.get_integer, vrs)
-        return list(map(int, read(self)))
+        try:
+            read = self._integer_reads.get(tuple(vrs))
+            if read is None:
+                return self._checked_read(self._integer_reads, Fmi2Slave.get_integer, vrs)
+            return list(map(int, read(self)))
+        except BaseException as error:
+            raise self._fail("fmi2GetInteger", error) from None
 
     def set_real(self, vrs, values):
-        names = self._real_writes.get(tuple(vrs))
-        if names is None:
-            Fmi2Slave.set_real(self, vrs, values)
-            self._remember(self._real_writes, vrs, self._declared_names(vrs))
-            return
-        for name, value in zip(names, values):
-            setattr(self, name, value)
+        try:
+            names = self._real_writes.get(tuple(vrs))
+            if names is None:
+                self._check_settable(vrs)
+                Fmi2Slave.set_real(self, vrs, values)
+                # Only lists of inputs are cached: a fixed parameter is checked every time.
+                if self._fixed.isdisjoint(vrs):
+                    self._remember(self._real_writes, vrs, self._declared_names(vrs))
+                return
+            for name, value in zip(names, values):
+                setattr(self, name, value)
+        except BaseException as error:
+            raise self._fail("fmi2SetReal", error) from None
+
+    def set_integer(self, vrs, values):
+        try:
+            self._check_settable(vrs)
+            for vr, value in zip(vrs, values):
+                if isinstance(value, float) or not -2**31 <= value < 2**31:
+                    raise ValueError(f"value {value!r} for {self._name_of(vr)} is not an "
+                                     "FMI Integer")
+            Fmi2Slave.set_integer(self, vrs, values)
+        except BaseException as error:
+            raise self._fail("fmi2SetInteger", error) from None
+
+    def get_boolean(self, vrs):
+        try:
+            return Fmi2Slave.get_boolean(self, vrs)
+        except BaseException as error:
+            raise self._fail("fmi2GetBoolean", error) from None
+
+    def set_boolean(self, vrs, values):
+        try:
+            self._check_settable(vrs)
+            Fmi2Slave.set_boolean(self, vrs, values)
+        except BaseException as error:
+            raise self._fail("fmi2SetBoolean", error) from None
+
+    def get_string(self, vrs):
+        try:
+            return Fmi2Slave.get_string(self, vrs)
+        except BaseException as error:
+            raise self._fail("fmi2GetString", error) from None
+
+    def set_string(self, vrs, values):
+        try:
+            self._check_settable(vrs)
+            Fmi2Slave.set_string(self, vrs, values)
+        except BaseException as error:
+            raise self._fail("fmi2SetString", error) from None
+
+    def _name_of(self, vr) -> str:
+        name = self._declared.get(vr)
+        return name if name is not None else f"value reference {vr!r}"
+
+    def _check_settable(self, vrs):
+        """Raise naming the first reference that is unknown, or a fixed parameter once
+        initialisation is over (FMI 2.0 allows setting it only before), or anything after
+        terminate."""
+        state = self._state
+        for vr in vrs:
+            if vr not in self.vars:
+                raise KeyError(f"{self.modelName}: no variable has value reference {vr!r}")
+            if state is TERMINATED or state is FAILED:
+                raise RuntimeError(f"{self.modelName}: {self._name_of(vr)} cannot be set "
+                                   f"after {state}")
+            if state is STEPPING and vr in self._fixed:
+                raise RuntimeError(f"{self.modelName}: parameter {self._name_of(vr)} is "
+                                   "fixed: it can be set only before "
+                                   "fmi2ExitInitializationMode")
 
     def _declared_names(self, vrs):
         """Attribute names of the references, or None if one is not a declared variable
@@ -307,10 +397,27 @@ class CoreSlave(Fmi2Slave):
         cache[tuple(vrs)] = value
 
     # -- FMI -----------------------------------------------------------------------------
+    def _require(self, call: str, *states) -> None:
+        if self._state not in states:
+            raise RuntimeError(f"{self.modelName}: {call} is not allowed in state "
+                               f"{self._state} (allowed in: {', '.join(states)})")
+
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self.start_time = start_time
+        try:
+            self._require("fmi2SetupExperiment", INSTANTIATED)
+            if not math.isfinite(start_time):
+                raise ValueError(f"{self.modelName}: start time {start_time!r} is not "
+                                 "finite")
+            self.start_time = self._time = float(start_time)
+        except BaseException as error:
+            raise self._fail("fmi2SetupExperiment", error) from None
 
     def enter_initialization_mode(self):
+        try:
+            self._require("fmi2EnterInitializationMode", INSTANTIATED)
+        except BaseException as error:
+            raise self._fail("fmi2EnterInitializationMode", error) from None
+        self._state = INITIALIZATION
         # FMI 2.0 lets an importer read outputs in initialization mode, and libcosim and
         # fmpy's container FMU do, to pass initial values along connections before
         # exitInitializationMode. pythonfmu computes nothing on a get, so until
@@ -338,47 +445,127 @@ class CoreSlave(Fmi2Slave):
         for name in INITIALIZING_GETTERS:
             self.__dict__.pop(name, None)
         try:
+            self._require("fmi2ExitInitializationMode", INITIALIZATION)
             self.check_finite(PARAMETER)
             self.check_finite(INPUT)
             self.create_core()
             self.update_outputs()
-        except Exception:
-            self._pin_after_error()
-            raise
+        except BaseException as error:
+            raise self._fail("fmi2ExitInitializationMode", error) from None
+        self._state = STEPPING
 
     def do_step(self, current_time, step_size):
         try:
+            if self._state is not STEPPING:
+                self._require("fmi2DoStep", STEPPING)
+            if abs(current_time - self._time) > TIME_TOLERANCE * max(step_size, 1e-300):
+                raise ValueError(f"{self.modelName}: fmi2DoStep at t = {current_time!r} s, "
+                                 f"but the instance is at t = {self._time!r} s (FMI 2.0: "
+                                 "a step starts where the last one ended, or at a restored "
+                                 "state's time)")
+            if not (step_size > 0.0 and math.isfinite(step_size)):
+                raise ValueError(f"{self.modelName}: fmi2DoStep with communication step "
+                                 f"{step_size!r} s; it must be finite and > 0")
             self.step_core(current_time, step_size)
-        except Exception:
-            self._pin_after_error()
-            raise
+        except BaseException as error:
+            raise self._fail("fmi2DoStep", error) from None
+        self._time = current_time + step_size
         return True
 
-    def _pin_after_error(self):
-        # pythonfmu 0.7.0's C wrapper releases its references to the slave class, the
-        # instance and its log queue when a call raises (handle_py_exception ->
-        # cleanPyObject) and again when the instance is freed: one release too many, which
-        # frees live objects and, after a few failed instances, crashes the host process.
-        # One extra reference each, taken when a hook raises, balances it.
+    def terminate(self):
+        try:
+            # After an error FMI 2.0 allows fmi2Terminate (pythonfmu reports every error
+            # as fmi2Fatal, which strictly allows only fmi2FreeInstance; accepting it is
+            # the lenient reading).
+            self._require("fmi2Terminate", STEPPING, INITIALIZATION, FAILED)
+        except BaseException as error:
+            raise self._fail("fmi2Terminate", error) from None
+        self._leave(TERMINATED)
+
+    def _leave(self, state: str) -> None:
+        """Enter a state that accepts no more values: later sets take the checked path."""
+        self._state = state
+        self._real_writes.clear()
+
+    def _fail(self, call: str, error: BaseException) -> BaseException:
+        """The exception to raise out of an FMI call, after balancing pythonfmu's release.
+
+        pythonfmu 0.7.0's C wrapper releases its references to the slave class, the
+        instance and its log queue when a call raises (handle_py_exception ->
+        cleanPyObject) and again when the instance is freed: one release too many, which
+        frees live objects and, after a few failed calls, crashes the host process. One
+        extra reference each, taken on every raise, balances it. The instance is then in
+        the error state (FMI 2.0: fmi2Fatal): further calls but getters are refused.
+        """
         for obj in (type(self), self, self.log_queue):
             ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+        self._leave(FAILED if self._state is not TERMINATED else TERMINATED)
+        if isinstance(error, (ValueError, RuntimeError, KeyError, TypeError)):
+            return error
+        # Anything else (an interruption, a bug) reaches the host as a plain error naming
+        # the call: its text is what the host's log shows.
+        return RuntimeError(f"{self.modelName}: {call} failed: {type(error).__name__}: "
+                            f"{error}")
 
+    # -- FMU state -----------------------------------------------------------------------
     def _get_fmu_state(self):
-        state = {v.name: getattr(self, v.name) for v in self.variables}
-        state["core"] = self.core_state() if self.core is not None else None
-        # The JSON round trip copies (the host keeps the dict while the model moves on) and
-        # proves the state serialisable.
-        return json.loads(json.dumps(state))
+        try:
+            state = {v.name: getattr(self, v.name) for v in self.variables}
+            state[STATE_CORE] = self.core_state() if self.core is not None else None
+            state[STATE_HEADER] = {"model": self.modelName, "fmi_state": self._state,
+                                   "time": self._time}
+            # The JSON round trip copies (the host keeps the dict while the model moves
+            # on) and proves the state serialisable.
+            return json.loads(json.dumps(state))
+        except BaseException as error:
+            raise self._fail("fmi2GetFMUstate", error) from None
 
     def _set_fmu_state(self, state):
-        state = json.loads(json.dumps(state))
-        core_state = state.pop("core")
-        for name, value in state.items():
-            setattr(self, name, value)
-        if core_state is not None:
-            if self.core is None:
-                self.create_core()
-            self.restore_core_state(core_state)
+        try:
+            state = self._checked_state(state)
+            header, core_state = state.pop(STATE_HEADER), state.pop(STATE_CORE)
+            for name, value in state.items():
+                setattr(self, name, value)
+            if core_state is not None:
+                if self.core is None:
+                    self.create_core()
+                self.restore_core_state(core_state)
+            self._state, self._time = header["fmi_state"], float(header["time"])
+        except BaseException as error:
+            raise self._fail("fmi2SetFMUstate", error) from None
+
+    def _checked_state(self, state) -> dict:
+        """A copy of a state to restore, or ValueError saying why it is not one of this
+        model's."""
+        if isinstance(state, dict) and STATE_INVALID in state:
+            raise ValueError(f"{self.modelName}: the FMU state to restore could not be "
+                             f"read: {state[STATE_INVALID]}")
+        names = {v.name for v in self.variables}
+        if not isinstance(state, dict) or not isinstance(state.get(STATE_HEADER), dict) \
+                or state[STATE_HEADER].get("model") != self.modelName \
+                or set(state) != names | {STATE_CORE, STATE_HEADER}:
+            raise ValueError(f"{self.modelName}: the FMU state to restore is not a state "
+                             "of this model")
+        if state[STATE_HEADER].get("fmi_state") not in (INITIALIZATION, STEPPING):
+            raise ValueError(f"{self.modelName}: the FMU state to restore was saved in "
+                             f"state {state[STATE_HEADER].get('fmi_state')!r}")
+        return json.loads(json.dumps(state))
+
+    @staticmethod
+    def _fmu_state_to_bytes(state) -> bytes:
+        # Called on the class (no instance to balance a raise with): never raises; bytes
+        # that cannot be read back are rejected by the restore.
+        try:
+            return json.dumps(state).encode("utf-8")
+        except BaseException:  # noqa: BLE001
+            return b""
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes) -> dict:
+        try:
+            return json.loads(bytes(data).decode("utf-8"))
+        except BaseException as error:  # noqa: BLE001 - rejected by _set_fmu_state
+            return {STATE_INVALID: f"{type(error).__name__}: {error}"}
 
     def to_xml(self, model_options: dict[str, str] = dict()) -> Element:
         options = {"canGetAndSetFMUstate": True, "canSerializeFMUstate": True,

@@ -82,6 +82,18 @@ CASE_DESCRIPTIONS = {
 
 
 def _peak_rss_mb() -> float:
+    """This process's peak resident memory (MB).
+
+    Linux's VmHWM starts anew at exec; ru_maxrss does not: a case process forked from a
+    bench process holding 130 MB would report at least that whatever it used itself.
+    """
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
     # ru_maxrss is in KiB on Linux.
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
@@ -190,6 +202,7 @@ def _slave(cls, name, component, start_time=0.0):
     for variable, value in {**component.parameters, **component.start}.items():
         setattr(slave, variable, value)
     slave.setup_experiment(start_time)
+    slave.enter_initialization_mode()
     slave.exit_initialization_mode()
     return slave
 
@@ -313,6 +326,8 @@ def case_cli(fmu_dir, repeat, stop_time):
             if i:
                 walls.append(time.perf_counter() - started)
     scenario = _paper((), stop_time)
+    # The largest of the CLI processes' peaks (bounded below by this process's own, which
+    # they inherit at fork: about 50 MB).
     return {"walls_s": walls, "simulated_s": scenario.stop_time, "steps": scenario.n_steps,
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}
 
