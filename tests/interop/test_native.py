@@ -51,8 +51,9 @@ def test_without_libpython_the_native_host_cannot_load_a_python_fmu(host, fmu_pa
 
 
 def test_native_host_matches_fmpy(host, fmu_paths):
+    # Results only: the exit is the next test's.
     environment = {**os.environ, "LD_PRELOAD": str(LIBPYTHON),
-                   "PYTHONPATH": sysconfig.get_paths()["purelib"]}
+                   "PYTHONPATH": sysconfig.get_paths()["purelib"], "QUICK_EXIT": "1"}
     for name, fmu in fmu_paths.items():
         run, outputs, step, stop = _native_run(host, fmu, environment)
         assert run.returncode == 0, f"{name}: {run.stderr[-1000:]}"
@@ -64,3 +65,45 @@ def test_native_host_matches_fmpy(host, fmu_paths):
         for column, output in enumerate(outputs, start=1):
             np.testing.assert_array_equal(native[:, column], reference[output],
                                           err_msg=f"{name}.{output}")
+
+
+RUNS = 20
+
+
+def _without_exit_hook(unzipped: Path) -> None:
+    """Switch the FMU's exit-time workaround off in its unzipped copy (the stock wrapper's
+    behaviour), to reproduce the abort it prevents."""
+    (framework,) = unzipped.glob("resources/*/fmus/framework.py")
+    text = framework.read_text()
+    marker = "    if not resources:\n        return\n"
+    assert marker in text
+    framework.write_text(text.replace(marker, "    return\n", 1))
+
+
+def _exit_run(host, unzipped, md, environment):
+    output = next(v for v in md.modelVariables if v.causality == "output" and v.type == "Real")
+    return subprocess.run([str(host), str(unzipped), md.coSimulation.modelIdentifier,
+                           md.guid, "0.001", "3", str(output.valueReference)],
+                          capture_output=True, text=True, env=environment, timeout=120)
+
+
+def test_a_native_host_exits_normally_after_our_fmus(host, fmu_paths, tmp_path):
+    """pythonfmu 0.7.0's wrapper writes into freed heap memory at exit; a native host's
+    exit() then aborts. Our FMUs release its interpreter helper first: 0 aborts in RUNS
+    runs of each; the same FMU with that switched off aborts. (The actuators that import
+    scipy and python-control are left out: Python's own finalisation in the wrapper's
+    thread can crash with those loaded, with or without this; native hosts should use the
+    native FMUs.)"""
+    environment = {**os.environ, "LD_PRELOAD": str(LIBPYTHON),
+                   "PYTHONPATH": sysconfig.get_paths()["purelib"]}
+    for name in ("PassiveArm", "SlidingController", "IdealActuator"):
+        md = read_model_description(str(fmu_paths[name]))
+        unzipped = Path(extract(str(fmu_paths[name]), unzipdir=tmp_path / name))
+        codes = [_exit_run(host, unzipped, md, environment).returncode for _ in range(RUNS)]
+        assert codes == [0] * RUNS, (name, codes)
+    md = read_model_description(str(fmu_paths["PassiveArm"]))
+    stock = Path(extract(str(fmu_paths["PassiveArm"]), unzipdir=tmp_path / "stock"))
+    _without_exit_hook(stock)
+    aborted = [_exit_run(host, stock, md, environment) for _ in range(3)]
+    assert any(run.returncode != 0 for run in aborted), "the abort did not reproduce"
+    assert any("corrupted" in run.stderr for run in aborted)

@@ -130,10 +130,11 @@ int main(int argc, char **argv) {
     }
     CHECK(terminate(instance), "fmi2Terminate");
     free_instance(instance);
-    /* pythonfmu never finalises the interpreter it started. With the PassiveArm FMU loaded,
-     * glibc then aborts during the normal exit ("free(): corrupted unsorted chunks" in the
-     * destructor of numpy's bundled libgfortran), after every result is printed; the
-     * results equal fmpy's. _exit skips those destructors. */
+    /* A normal exit runs the libraries' exit handlers: with pythonfmu 0.7.0's stock
+     * wrapper it aborts ("free(): corrupted unsorted chunks"), which our FMUs prevent, and
+     * Python's finalisation in the wrapper's thread can still crash with scipy and
+     * python-control loaded. QUICK_EXIT=1 skips those handlers (the results are printed). */
     fflush(stdout);
-    _exit(0);
+    if (getenv("QUICK_EXIT")) _exit(0);
+    return 0;
 }

@@ -1,0 +1,88 @@
+"""No call sequence crashes the host: pythonfmu 0.7.0's wrapper bugs, reproduced with a bare
+pythonfmu FMU (the same wrapper, none of our framework) and shown gone with ours.
+
+- A failing FMI call releases the slave's class, instance and log queue once too often;
+  after a few failed instances the host segfaults (tests/support/host_driver.py
+  ``failing-calls``: one failing call per instance, eight instances).
+- At exit the wrapper writes into freed heap memory (tested with the native host, which
+  aborts every time without the workaround: tests/interop/test_native.py).
+- A SlidingController stepped with a NaN measurement (``nan-measurement``).
+
+Each case runs :data:`RUNS` times in fresh processes; a run that does not end with exit
+status 0 (a death by a signal, an abort, or the host's interpreter left broken: "returned a
+result with an exception set") is a crashed host.
+"""
+
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from pythonfmu.builder import FmuBuilder
+
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux hosts")]
+
+DRIVER = Path(__file__).parents[1] / "support" / "host_driver.py"
+RUNS = 20
+BARE = textwrap.dedent('''
+    import math
+
+    from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+
+    class BareSlave(Fmi2Slave):
+        """y = u; raises on NaN, as a model does on bad input."""
+
+        def __init__(self, **kwargs):
+            super().__init__(**kwargs)
+            self.k, self.u, self.y = 1.0, 0.0, 0.0
+            self.register_variable(Real("k", causality=Fmi2Causality.parameter,
+                                        variability=Fmi2Variability.fixed))
+            self.register_variable(Real("u", causality=Fmi2Causality.input))
+            self.register_variable(Real("y", causality=Fmi2Causality.output))
+
+        def exit_initialization_mode(self):
+            if math.isnan(self.k):
+                raise ValueError("k is NaN")
+
+        def do_step(self, current_time, step_size):
+            if math.isnan(self.u):
+                raise ValueError("u is NaN")
+            self.y = self.k * self.u
+            return True
+''')
+
+
+@pytest.fixture(scope="module")
+def bare_fmu(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("bare")
+    script = folder / "bare_slave_host_safety.py"
+    script.write_text(BARE)
+    sys.path.insert(0, str(folder))
+    try:
+        return FmuBuilder.build_FMU(script, dest=folder / "out")
+    finally:
+        sys.path.remove(str(folder))
+        sys.modules.pop(script.stem, None)
+
+
+def crashes(args, runs=RUNS) -> int:
+    """How many of ``runs`` driver processes (two at a time) did not end normally."""
+    def one(_):
+        return subprocess.run([sys.executable, str(DRIVER), *map(str, args)],
+                              capture_output=True, text=True, timeout=300).returncode
+    with ThreadPoolExecutor(2) as pool:
+        return sum(code != 0 for code in pool.map(one, range(runs)))
+
+
+def test_failing_calls_crash_a_bare_pythonfmu_fmu_and_not_ours(bare_fmu, fmu_paths):
+    assert crashes(["failing-calls", bare_fmu], runs=4) >= 1
+    for name in ("PassiveArm", "SlidingController", "DCMotor"):
+        assert crashes(["failing-calls", fmu_paths[name]]) == 0, name
+
+
+def test_a_nan_measurement_never_crashes_the_host(fmu_paths):
+    assert crashes(["nan-measurement", fmu_paths["SlidingController"]]) == 0
