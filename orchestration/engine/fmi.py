@@ -19,6 +19,7 @@ from ctypes import byref
 from functools import lru_cache
 from pathlib import Path
 
+import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
@@ -173,15 +174,58 @@ class FmuFailure(Exception):
 
 
 class FmuFileError(ValueError):
-    """An FMU file that cannot be read: not a zip archive, or no readable model description."""
+    """An FMU file that cannot be run here: not a zip archive, no readable model
+    description, no co-simulation interface, no binary for this platform, or a pythonfmu
+    FMU without its Python code. The message names the file and what is wrong."""
+
+
+def _platform_binary(identifier: str) -> str:
+    return f"binaries/{fmpy.platform}/{identifier}{fmpy.sharedLibraryExtension}"
 
 
 @lru_cache(maxsize=None)
 def _model_description(sha256: str, path: str):
     try:
-        return read_model_description(path, validate=False)
-    except (zipfile.BadZipFile, KeyError, SyntaxError, ValueError) as exc:
+        description = read_model_description(path, validate=False)
+    except (zipfile.BadZipFile, KeyError, SyntaxError, ValueError, OSError) as exc:
         raise FmuFileError(f"FMU {path} cannot be read: {exc}") from exc
+    _check_runnable(description, path)
+    return description
+
+
+def _check_runnable(description, path: str) -> None:
+    """Raise FmuFileError naming what keeps the FMU from running in this process (checked
+    before it is loaded: loading some of these crashes the process)."""
+    if description.fmiVersion != "2.0":
+        raise FmuFileError(f"FMU {path} is FMI {description.fmiVersion}; this master runs "
+                           "FMI 2.0 co-simulation FMUs")
+    if description.coSimulation is None:
+        raise FmuFileError(f"FMU {path} has no co-simulation interface (model exchange "
+                           "only)")
+    if not description.guid:
+        raise FmuFileError(f"FMU {path} has no guid in its modelDescription.xml")
+    identifier = description.coSimulation.modelIdentifier
+    with zipfile.ZipFile(path) as archive:
+        names = set(archive.namelist())
+        binary = _platform_binary(identifier)
+        if binary not in names:
+            present = sorted(n for n in names if n.startswith("binaries/") and
+                             not n.endswith("/"))
+            raise FmuFileError(f"FMU {path} has no binary {binary} for this platform "
+                               f"(model identifier {identifier!r}; binaries: "
+                               f"{present or 'none'})")
+        if (description.generationTool or "").startswith("PythonFMU"):
+            # pythonfmu's wrapper dereferences a missing class: check its Python code is
+            # there before loading it.
+            if "resources/slavemodule.txt" not in names:
+                raise FmuFileError(f"FMU {path} is a pythonfmu FMU without "
+                                   "resources/slavemodule.txt (its Python code is missing)")
+            module = archive.read("resources/slavemodule.txt").decode("utf-8",
+                                                                        "replace").strip()
+            if f"resources/{module}.py" not in names:
+                raise FmuFileError(f"FMU {path} is a pythonfmu FMU without "
+                                   f"resources/{module}.py (the module slavemodule.txt "
+                                   "names)")
 
 
 def model_description(path):

@@ -14,9 +14,13 @@ from pathlib import Path
 
 def _load(scenario_name, overrides, fmu_dir, warn):
     from passive_arm.engine.scenario import load_scenario
+    from passive_arm.engine.system import check_against_fmus, resolve_fmus
     from passive_arm.fmus.build import build_all
 
     scenario = load_scenario(scenario_name, overrides)
+    # Every FMU the scenario names is read and checked (a corrupt one is named) before
+    # anything is written.
+    check_against_fmus(scenario, resolve_fmus(scenario, fmu_dir))
     if scenario.scheme != "jacobi" and warn is not None:
         warn(f"the scenario couples {scenario.scheme}; libcosim and the container FMU "
              "couple Jacobi-like (every component steps on the outputs of t_k); use --set "

@@ -86,11 +86,10 @@ def component_fmus(scenario: dict, fmu_paths: dict[str, Path]) -> dict[str, Path
     resolved = {}
     for name, component in scenario["components"].items():
         fmu = str(component["fmu"])
-        identifier = Path(fmu).name.removesuffix(".fmu")
-        if fmu in fmu_paths or identifier in fmu_paths:
-            resolved[name] = Path(fmu_paths.get(fmu, fmu_paths.get(identifier)))
-        elif fmu.endswith(".fmu") and Path(fmu).is_file():
+        if fmu.endswith(".fmu") and Path(fmu).is_file():
             resolved[name] = Path(fmu)
+        elif fmu in fmu_paths:
+            resolved[name] = Path(fmu_paths[fmu])
         else:
             raise ValueError(f"component {name}: fmu {fmu!r} is neither a built FMU "
                              f"{sorted(fmu_paths)} nor an .fmu file")
