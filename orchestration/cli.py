@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import signal
 import sys
 from pathlib import Path
 
@@ -327,18 +328,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate_as_interrupt(signum, _frame):
+    raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
     args = build_parser().parse_args(sys.argv[1:] if argv is None else list(argv))
+    # SIGTERM behaves as Ctrl-C: the command stops, cleans up and says so.
+    previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
     try:
         return int(args.func(args) or 0)
-    except KeyboardInterrupt:
-        print(f"passive-arm {args.command}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as interruption:
+        folder = getattr(interruption, "folder", None)
+        where = f"; partial results in {folder}" if folder is not None else ""
+        print(f"passive-arm {args.command}: interrupted{where}", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # The reader of the output went away (`passive-arm list | head`).
+        sys.stderr.close()
+        return 0
     except (ValueError, OSError) as exc:
         # Bad input (scenario, override, file): the message names it; no traceback.
         print(f"passive-arm {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USER_ERROR
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

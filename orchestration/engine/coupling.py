@@ -71,6 +71,8 @@ class ComponentPlan(NamedTuple):
     """Address of the component's part of the table."""
     out_view: memoryview
     """The component's part of the table (for the finite check)."""
+    warnings: list
+    """``[count]`` of the calls that returned fmi2Warning."""
 
 
 def _address(array: np.ndarray, offset: int = 0) -> int:
@@ -181,13 +183,16 @@ class Layout:
             gathers=gathers, do_step=_by_address(instance.do_step, _STEP_CALL),
             step=multiple * step, get_real=_by_address(instance.get_real, _VALUES_CALL),
             out_refs=ctypes.addressof(out_refs), n_out=n_out,
-            out_values=_address(self.table, self.offsets[name]), out_view=out_view)
+            out_values=_address(self.table, self.offsets[name]), out_view=out_view,
+            warnings=[0])
 
 
 def read_outputs(plan: ComponentPlan, t: float) -> None:
     """Read a component's outputs into the table (outside the loop: initialisation)."""
-    if (s := plan.get_real(plan.component, plan.out_refs, plan.n_out, plan.out_values)) > 1:
-        raise FmuFailure(plan.name, "fmi2GetReal", s, t)
+    if s := plan.get_real(plan.component, plan.out_refs, plan.n_out, plan.out_values):
+        if s > 1:
+            raise FmuFailure(plan.name, "fmi2GetReal", s, t)
+        plan.warnings[0] += 1
     if not math.isfinite(sum(plan.out_view)):
         raise FmuFailure(plan.name, "fmi2GetReal", None, t, nonfinite=True)
 
@@ -197,25 +202,34 @@ def set_inputs(plan: ComponentPlan, t: float) -> None:
     for dst, j, src, i in plan.gathers:
         dst[j] = src[i]
     if plan.n_in and (s := plan.set_real(plan.component, plan.in_refs, plan.n_in,
-                                         plan.in_values)) > 1:
-        raise FmuFailure(plan.name, "fmi2SetReal", s, t)
+                                         plan.in_values)):
+        if s > 1:
+            raise FmuFailure(plan.name, "fmi2SetReal", s, t)
+        plan.warnings[0] += 1
 
 
 # The schemes unpack each plan in ComponentPlan's field order: in the loop, tuple unpacking
-# is the cheapest way to reach its fields.
+# is the cheapest way to reach its fields. A status is tested for truth first (fmi2OK is
+# 0), so counting warnings costs nothing while there are none.
 
 def gauss_seidel(plans, t, isfinite=math.isfinite):
     """One communication step, each component's inputs set just before it steps."""
     for (ci, comp, set_real, in_vr, n_in, in_ptr, gathers, do_step, dt,
-         get_real, out_vr, n_out, out_ptr, out_view) in plans:
+         get_real, out_vr, n_out, out_ptr, out_view, warnings) in plans:
         for dst, j, src, i in gathers:
             dst[j] = src[i]
-        if n_in and (s := set_real(comp, in_vr, n_in, in_ptr)) > 1:
-            raise FmuFailure(ci, "fmi2SetReal", s, t)
-        if (s := do_step(comp, t, dt, 1)) > 1:
-            raise FmuFailure(ci, "fmi2DoStep", s, t)
-        if (s := get_real(comp, out_vr, n_out, out_ptr)) > 1:
-            raise FmuFailure(ci, "fmi2GetReal", s, t + dt)
+        if n_in and (s := set_real(comp, in_vr, n_in, in_ptr)):
+            if s > 1:
+                raise FmuFailure(ci, "fmi2SetReal", s, t)
+            warnings[0] += 1
+        if s := do_step(comp, t, dt, 1):
+            if s > 1:
+                raise FmuFailure(ci, "fmi2DoStep", s, t)
+            warnings[0] += 1
+        if s := get_real(comp, out_vr, n_out, out_ptr):
+            if s > 1:
+                raise FmuFailure(ci, "fmi2GetReal", s, t + dt)
+            warnings[0] += 1
         if not isfinite(sum(out_view)):
             raise FmuFailure(ci, "fmi2GetReal", None, t + dt, nonfinite=True)
 
@@ -223,17 +237,23 @@ def gauss_seidel(plans, t, isfinite=math.isfinite):
 def jacobi(plans, t, isfinite=math.isfinite):
     """One communication step, every component stepping on the outputs at ``t``."""
     for (ci, comp, set_real, in_vr, n_in, in_ptr, gathers, do_step, dt,
-         _get, _vr, _n, _ptr, _view) in plans:
+         _get, _vr, _n, _ptr, _view, warnings) in plans:
         for dst, j, src, i in gathers:
             dst[j] = src[i]
-        if n_in and (s := set_real(comp, in_vr, n_in, in_ptr)) > 1:
-            raise FmuFailure(ci, "fmi2SetReal", s, t)
-        if (s := do_step(comp, t, dt, 1)) > 1:
-            raise FmuFailure(ci, "fmi2DoStep", s, t)
+        if n_in and (s := set_real(comp, in_vr, n_in, in_ptr)):
+            if s > 1:
+                raise FmuFailure(ci, "fmi2SetReal", s, t)
+            warnings[0] += 1
+        if s := do_step(comp, t, dt, 1):
+            if s > 1:
+                raise FmuFailure(ci, "fmi2DoStep", s, t)
+            warnings[0] += 1
     for (ci, comp, _set, _ivr, _nin, _iptr, _g, _step, dt,
-         get_real, out_vr, n_out, out_ptr, out_view) in plans:
-        if (s := get_real(comp, out_vr, n_out, out_ptr)) > 1:
-            raise FmuFailure(ci, "fmi2GetReal", s, t + dt)
+         get_real, out_vr, n_out, out_ptr, out_view, warnings) in plans:
+        if s := get_real(comp, out_vr, n_out, out_ptr):
+            if s > 1:
+                raise FmuFailure(ci, "fmi2GetReal", s, t + dt)
+            warnings[0] += 1
         if not isfinite(sum(out_view)):
             raise FmuFailure(ci, "fmi2GetReal", None, t + dt, nonfinite=True)
 

@@ -19,15 +19,27 @@ so the first step sees consistent inputs.
 
 A status worse than fmi2Warning, or a NaN/inf in the values read from an FMU, stops the
 run: the error names the component, the FMI call, the status and quotes the FMU's log; the
-samples recorded so far are kept and the status is "failed". Every instance is
-terminated and freed whatever happens.
+samples recorded so far are kept and the status is "failed". fmi2Warning statuses are
+counted per component. Every instance is terminated and freed whatever happens.
+
+Interruptions: while a run holds FMU instances, Ctrl-C (SIGINT) and SIGTERM are recorded,
+not raised inside an FMU's call; the run stops at the next :data:`CHECK_EVERY` steps, frees
+its instances and raises :class:`RunInterrupted` (a KeyboardInterrupt) carrying the result
+so far, status "interrupted". A third signal stops at once (an FMU hung in a call).
+
+Memory: the recording is allocated up front; a run whose recording would take more than
+``experiment.max_record_mb`` (default 2048) is refused before any FMU is instantiated,
+with the numbers.
 """
 
 from __future__ import annotations
 
 import gc
 import math
+import signal
+import threading
 import time as wall_clock
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -39,8 +51,59 @@ from passive_arm.engine.fmi import FMI2_FATAL, FmuFailure, FmuInstance, status_n
 from passive_arm.engine.observers import CallTimer, ProgressObserver, Recorder
 from passive_arm.engine.progress import ProgressBar
 from passive_arm.engine.results import RunResult
-from passive_arm.engine.scenario import Scenario, load_scenario
-from passive_arm.engine.system import check_against_fmus, resolve_fmus
+from passive_arm.engine.scenario import Scenario, ScenarioError, load_scenario
+from passive_arm.engine.system import check_against_fmus, recorded_signals, resolve_fmus
+
+CHECK_EVERY = 1000
+"""Steps between two looks at a recorded interruption (about 50 ms of the paper run)."""
+FORCE_AFTER = 3
+"""Interruption signals after which the run stops at once, even inside an FMU's call."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C or SIGTERM; ``result`` holds what it recorded."""
+
+    def __init__(self, result):
+        super().__init__(f"interrupted at t = {result.end_time_s:g} s")
+        self.result = result
+
+
+@contextmanager
+def recorded_interruptions():
+    """Ctrl-C and SIGTERM recorded (their numbers appended to the yielded list) instead of
+    raised, in the main thread; elsewhere signals do not reach the run anyway."""
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+
+    def record(signum, _frame):
+        received.append(signum)
+        if len(received) >= FORCE_AFTER:
+            raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, record) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield received
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+class _Stop(Exception):
+    """The loop's way out when an interruption was recorded."""
+
+
+def _check_record_size(scenario: Scenario, variables: dict) -> None:
+    n_rows = scenario.n_steps // scenario.record_multiple + 2
+    columns = len(recorded_signals(scenario, variables))
+    megabytes = n_rows * columns * 8 / 2**20
+    if megabytes > scenario.max_record_mb:
+        raise ScenarioError(
+            f"the run would record {n_rows} samples of {columns} signals ({megabytes:.6g} "
+            f"MB), more than experiment.max_record_mb = {scenario.max_record_mb:g} MB; "
+            "record less (experiment.record_interval, experiment.record), run shorter, or "
+            "raise experiment.max_record_mb")
 
 
 def _first_bad(values, names) -> str:
@@ -126,6 +189,15 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
     scenario = _as_scenario(scenario)
     paths = resolve_fmus(scenario, fmu_dir, build=build)
     variables = check_against_fmus(scenario, paths)
+    _check_record_size(scenario, variables)
+    with recorded_interruptions() as interruptions:
+        result = _run(scenario, paths, variables, progress, profile, interruptions)
+    if result.status == "interrupted":
+        raise RunInterrupted(result)
+    return result
+
+
+def _run(scenario, paths, variables, progress, profile, interruptions) -> RunResult:
     h, n_steps = scenario.step, scenario.n_steps
     interval = scenario.record_multiple
     instances: dict[str, FmuInstance] = {}
@@ -133,10 +205,12 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
     report = bar if bar is not None else (progress if callable(progress) else None)
     observers = [ProgressObserver(report)] if report is not None else []
     timer = CallTimer() if profile else None
-    status, error, steps_done, timing = "ok", None, 0, None
+    status, error, steps_done, timing, failed_at = "ok", None, 0, None, None
     started = wall_clock.perf_counter()
     layout = recorder = None
+    plans = {}
     clean = False
+    k = 0
     try:
         for name in scenario.components:
             instances[name] = FmuInstance(paths[name], name)
@@ -153,10 +227,12 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         _initialize(scenario, instances, plans)
         _record_outside_loop(recorder, 0.0, 0)
         step = SCHEMES[scenario.scheme]
-        chunk = min([c for c in (o.chunk(n_steps) for o in observers) if c] or [n_steps])
-        k = 0
+        chunk = min([c for c in (o.chunk(n_steps) for o in observers) if c]
+                    + [CHECK_EVERY])
         loop_started = wall_clock.perf_counter()
         while True:
+            if interruptions:
+                raise _Stop
             events.apply_due(k)
             if k >= n_steps:
                 break
@@ -174,13 +250,19 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         if timer is not None:
             timing["fmu_calls_s"] = timer.totals()
     except FmuFailure as failure:
-        status = "failed"
         steps_done = failure.steps_done or 0
         if recorder is not None:
             recorder.rows = failure.rows or 0
-        error = _failure_message(failure, instances, layout)
         if isinstance(failure.component, str) and failure.status == FMI2_FATAL:
             instances[failure.component].fatal = True
+        if interruptions:  # forced out of an FMU's call
+            status, error = "interrupted", _interruption_message(interruptions, k * h)
+        else:
+            status, failed_at = "failed", failure.time
+            error = _failure_message(failure, instances, layout)
+    except (_Stop, KeyboardInterrupt):
+        status, steps_done = "interrupted", k
+        error = _interruption_message(interruptions, k * h)
     finally:
         if not clean:
             # A model's exception leaves a traceback cycle holding the pythonfmu slave;
@@ -204,9 +286,16 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         units[name] = unit_of(variables[component][var_name])
     checksums = {Path(p).stem: instances[n].sha256 if n in instances else None
                  for n, p in paths.items()}
+    warnings = {name: plan.warnings[0] for name, plan in plans.items() if plan.warnings[0]}
     return RunResult(time=time, signals=signals, units=units, status=status, error=error,
                      wall_time_s=wall, scenario=scenario.to_dict(),
-                     fmu_checksums=checksums, steps_done=steps_done, timing=timing)
+                     fmu_checksums=checksums, steps_done=steps_done, timing=timing,
+                     failed_at=failed_at, warnings=warnings)
+
+
+def _interruption_message(interruptions: list, t: float) -> str:
+    names = sorted({signal.Signals(s).name for s in interruptions}) or ["KeyboardInterrupt"]
+    return f"interrupted by {', '.join(names)} at t = {t:.9g} s"
 
 
 def _initialize(scenario: Scenario, instances: dict, plans: dict) -> None:

@@ -36,9 +36,10 @@ class RunResult:
         "component.variable" -> ndarray of samples, in record order.
     units : dict
         Signal name -> unit string from the model description ("" when none).
-    status : {"ok", "failed"}
+    status : {"ok", "failed", "interrupted"}
     error : str or None
-        Why a failed run failed: component, FMI call, status and the FMU's own log text.
+        Why a failed run failed: component, FMI call, status and the FMU's own log text;
+        which signal stopped an interrupted one.
     wall_time_s : float
         Wall time of the co-simulation (instantiation to termination).
     scenario : dict
@@ -51,6 +52,11 @@ class RunResult:
         ``steps`` and ``loop_s`` (wall time of the stepping loop) of a run that finished;
         with ``run(..., profile=True)`` also ``fmu_calls_s``, the seconds spent in each
         component's FMI calls.
+    failed_at : float or None
+        Simulated time (s) of the failure of a failed run (its last sample may be earlier
+        with decimated recording).
+    warnings : dict
+        Component -> number of FMI calls that returned fmi2Warning (none: empty).
     """
 
     time: np.ndarray
@@ -63,10 +69,17 @@ class RunResult:
     fmu_checksums: dict
     steps_done: int = 0
     timing: dict | None = field(default=None)
+    failed_at: float | None = None
+    warnings: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
         return self.status == "ok"
+
+    @property
+    def end_time_s(self) -> float:
+        """Time of the last sample (0 without samples)."""
+        return float(self.time[-1]) if len(self.time) else 0.0
 
 
 def package_versions() -> dict:
@@ -119,6 +132,7 @@ def run_record(result: RunResult) -> dict:
     """The content of ``run.json``."""
     end = float(result.time[-1]) if len(result.time) else None
     record = {"status": result.status, "error": result.error,
+              "failed_at_s": result.failed_at, "fmi_warnings": result.warnings,
               "wall_time_s": result.wall_time_s, "steps_done": result.steps_done,
               "samples": int(len(result.time)), "end_time_s": end,
               "scenario": result.scenario, "units": result.units,
@@ -126,10 +140,12 @@ def run_record(result: RunResult) -> dict:
               "platform": f"{platform.system()} {platform.machine()}",
               "command": " ".join(sys.argv)}
     if result.status != "ok":
+        what, event = (("failed", "failure") if result.status == "failed"
+                       else ("was interrupted", "interruption"))
         record["partial_results"] = (
-            f"the run failed: {RESULTS_FILE} holds only the samples recorded before the "
-            f"failure ({len(result.time)} samples, up to t = {end} s)"
-            if end is not None else f"the run failed before the first sample; "
+            f"the run {what}: {RESULTS_FILE} holds only the samples recorded before the "
+            f"{event} ({len(result.time)} samples, up to t = {end} s)"
+            if end is not None else f"the run {what} before the first sample; "
             f"{RESULTS_FILE} has no rows")
     if result.timing is not None:
         record["timing"] = result.timing

@@ -30,7 +30,8 @@ MULTIPLE_RTOL = 1e-9
 
 TOP_KEYS = ("extends", "actuator", "experiment", "components", "connections", "events")
 EXPERIMENT_KEYS = ("name", "description", "stop_time", "step", "scheme", "order",
-                   "record_interval", "record")
+                   "record_interval", "record", "max_record_mb")
+DEFAULT_MAX_RECORD_MB = 2048.0
 COMPONENT_KEYS = ("fmu", "step_multiple", "parameters", "start")
 EVENT_KEYS = ("time", "set")
 FRAGMENT_KEYS = ("description", "components", "connections", "overrides")
@@ -122,6 +123,7 @@ class Scenario:
     events: list
     actuator: str | None = None
     source: str | None = None
+    max_record_mb: float = DEFAULT_MAX_RECORD_MB
 
     @property
     def n_steps(self) -> int:
@@ -139,6 +141,8 @@ class Scenario:
                       "stop_time": self.stop_time, "step": self.step,
                       "scheme": self.scheme, "order": list(self.order),
                       "record_interval": self.record_interval}
+        if self.max_record_mb != DEFAULT_MAX_RECORD_MB:
+            experiment["max_record_mb"] = self.max_record_mb
         if self.record is not None:
             experiment["record"] = list(self.record)
         data = {"experiment": experiment,
@@ -411,14 +415,15 @@ def _check_table(table, where: str) -> dict:
     return table
 
 
-def _positive(experiment: dict, key: str, where: str, default=None) -> float:
+def _positive(experiment: dict, key: str, where: str, default=None,
+              unit: str = "seconds") -> float:
     value = experiment.get(key, default)
     if value is None:
         raise ScenarioError(f"{where}: experiment.{key} is missing")
     if isinstance(value, bool) or not isinstance(value, (int, float)) \
             or not math.isfinite(value) or value <= 0:
         raise ScenarioError(f"{where}: experiment.{key} = {value!r} must be a positive "
-                            "number of seconds")
+                            f"number of {unit}")
     return float(value)
 
 
@@ -435,6 +440,8 @@ def _build(data: dict, where: str, source: str | None) -> Scenario:
     step = _positive(experiment, "step", where)
     stop_time = _positive(experiment, "stop_time", where)
     record_interval = _positive(experiment, "record_interval", where, default=step)
+    max_record_mb = _positive(experiment, "max_record_mb", where,
+                              default=DEFAULT_MAX_RECORD_MB, unit="megabytes")
     if not _is_multiple(stop_time, step):
         raise ScenarioError(f"{where}: experiment.stop_time = {stop_time!r} is not a "
                             f"multiple of experiment.step = {step!r}")
@@ -559,6 +566,7 @@ def _build(data: dict, where: str, source: str | None) -> Scenario:
     actuator = data.get("actuator")
     return Scenario(name=name, description=description, stop_time=stop_time, step=step,
                     scheme=scheme, order=order, record_interval=record_interval,
+                    max_record_mb=max_record_mb,
                     record=None if record is None else list(record),
                     components=components, connections=connections, events=events,
                     actuator=actuator, source=source)

@@ -196,8 +196,14 @@ def run_to_folder(scenario, out_dir, fmu_dir, overrides=(), outputs=ALL_OUTPUTS,
     RunFolder
         A failed run (an FMU error) is a RunFolder whose result says "failed"; its partial
         results are written like any others.
+
+    Raises
+    ------
+    RunInterrupted
+        After Ctrl-C or SIGTERM, once the run's folder (status "interrupted") is written;
+        its ``folder`` attribute names it.
     """
-    from passive_arm.engine.master import run
+    from passive_arm.engine.master import RunInterrupted, recorded_interruptions, run
 
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario, overrides)
@@ -212,7 +218,15 @@ def run_to_folder(scenario, out_dir, fmu_dir, overrides=(), outputs=ALL_OUTPUTS,
         # Started before the co-simulation: its imports overlap the run.
         figure_worker = own_worker = FigureWorker()
     try:
-        result = run(scenario, fmu_dir, progress=progress, build=build)
+        try:
+            result = run(scenario, fmu_dir, progress=progress, build=build)
+        except RunInterrupted as interruption:
+            # What the run recorded is written like a failed run's (status "interrupted"),
+            # a further Ctrl-C waiting, then the interruption goes on to the caller.
+            with recorded_interruptions():
+                interruption.folder = write_outputs(interruption.result, out_dir, outputs,
+                                                    label, figure_worker).folder
+            raise
         return write_outputs(result, out_dir, outputs, label, figure_worker,
                              defer=defer and own_worker is None)
     finally:
