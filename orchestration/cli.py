@@ -169,7 +169,7 @@ def _sweep(args) -> int:
     from passive_arm.studies.sweep import read_rows, run_sweep
     from passive_arm.studies.sweep_file import CSV_NAME, load_sweep
 
-    sweep = load_sweep(args.sweep_file)
+    sweep = load_sweep(args.sweep_file, max_runs=args.max_runs)
     out_dir = args.out if args.out is not None else DEFAULT_OUT / "sweeps" / sweep.name
     summary = run_sweep(sweep, out_dir, workers=args.workers or os.cpu_count() or 1,
                         scheduler=args.scheduler,
@@ -291,6 +291,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_fmu_dir(sweep)
     sweep.add_argument("--resume", action="store_true",
                        help="complete an existing sweep.csv, skipping its runs")
+    sweep.add_argument("--max-runs", type=int, default=None, metavar="N",
+                       help="allow up to N runs (default: the sweep file's max_runs, "
+                            "else 10000)")
     sweep.add_argument("--quiet", action="store_true", help="no progress line")
     sweep.set_defaults(func=_sweep)
 

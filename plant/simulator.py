@@ -44,6 +44,10 @@ MAX_LOCATE_ITERATIONS = 100
 STEP_RATIO_TOLERANCE = 1e-9
 """Relative slack when comparing the communication step with the internal step."""
 
+MAX_INTERNAL_STEPS = 1_000_000
+"""Most RK4 steps one :meth:`PassiveArmSimulator.step` may take (about 15 s of work): a
+tiny ``internal_step`` or a huge communication step is refused, not run for hours."""
+
 STATE_KEYS = ("q", "qd", "qdd", "locked2", "locked3", "brake2_torque", "brake3_torque",
               "energy", "random_torque", "rng")
 
@@ -243,8 +247,13 @@ class PassiveArmSimulator:
         if dt < h * (1.0 - STEP_RATIO_TOLERANCE):
             raise ValueError(f"internal_step = {h!r} s is larger than the communication "
                              f"step dt = {dt!r} s")
-        self._set_inputs(t, tau1, brake2, brake3, payload_mass)
         n_steps = math.ceil(dt / h - STEP_RATIO_TOLERANCE)
+        if n_steps > MAX_INTERNAL_STEPS:
+            raise ValueError(f"internal_step = {h!r} s would take {n_steps} RK4 steps for "
+                             f"this communication step of {dt!r} s (at most "
+                             f"{MAX_INTERNAL_STEPS}); use a larger internal_step or "
+                             "shorter steps")
+        self._set_inputs(t, tau1, brake2, brake3, payload_mass)
         for k in range(n_steps - 1):
             self._internal_step(t + k * h, h)
         self._internal_step(t + (n_steps - 1) * h, dt - (n_steps - 1) * h)

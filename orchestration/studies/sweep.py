@@ -14,6 +14,7 @@ import hashlib
 import io
 import json
 import math
+import os
 import re
 import shutil
 import sys
@@ -396,19 +397,60 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
     Returns
     -------
     SweepSummary
+
+    Raises
+    ------
+    FileExistsError
+        Another process is writing a sweep into ``out_dir`` (an OS-level lock on the
+        folder), or ``sweep.csv`` exists and ``resume`` is not given.
     """
-    from distributed import as_completed
-
-    from passive_arm.fmus.build import build_all
-    from passive_arm.studies.sweep_worker import (FmuBundle, FmuFolder, RunRequest, execute_run,
-                                            warm_up)
-
     started = time.perf_counter()
     if not isinstance(sweep, Sweep):
         sweep = load_sweep(sweep)
-    task = task or execute_run
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    with FolderLock(out_dir):
+        return _run_sweep(sweep, out_dir, workers, scheduler, resume, progress, fmu_dir,
+                          task, started)
+
+
+class FolderLock:
+    """An exclusive OS-level lock on an output folder (``.lock`` in it), so two commands
+    never write one sweep at once; released with the process whatever ends it."""
+
+    def __init__(self, folder: Path):
+        self.path = Path(folder) / ".lock"
+        self.handle = None
+
+    def __enter__(self):
+        self.handle = open(self.path, "a+")
+        try:
+            if os.name == "nt":
+                import msvcrt
+                msvcrt.locking(self.handle.fileno(), msvcrt.LK_NBLCK, 1)
+            else:
+                import fcntl
+                fcntl.flock(self.handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self.handle.close()
+            raise FileExistsError(f"another command is writing into {self.path.parent} "
+                                  "(its lock is held); wait for it, or choose another "
+                                  "output folder") from None
+        return self
+
+    def __exit__(self, *exc):
+        self.handle.close()  # closing releases the lock
+
+
+def _run_sweep(sweep, out_dir, workers, scheduler, resume, progress, fmu_dir, task,
+               started) -> SweepSummary:
+    from distributed import as_completed
+
+    from passive_arm.fmus.build import build_all
+    from passive_arm.studies.sweep_worker import (FmuBundle, FmuFolder, RunRequest,
+                                                  execute_run, warm_up)
+
+    task = task or execute_run
     runs = expand_runs(sweep)
     csv_path, json_path = out_dir / CSV_NAME, out_dir / JSON_NAME
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else out_dir / "fmus"
@@ -440,7 +482,8 @@ def run_sweep(sweep: Sweep | str | Path, out_dir: str | Path, workers: int = 2,
         for spec in pending:
             try:
                 requests.append((spec, RunRequest(spec.run_id, _resolve(sweep, spec),
-                                                  sweep.metrics, sweep.keep)))
+                                                  sweep.metrics, sweep.keep,
+                                                  sweep.timeout_s)))
             except ValueError as exc:  # a bad override value is this run's failure
                 write(spec, _failed_outcome(spec, f"{type(exc).__name__}: {exc}"))
         if requests:

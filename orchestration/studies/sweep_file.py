@@ -36,7 +36,14 @@ DISTRIBUTIONS = {
     "choice": ("values",),
 }
 TOP_LEVEL_KEYS = {"name", "description", "scenario", "set", "metrics", "group", "seed",
-                  "retries", "repetitions", "grid", "list", "random", "keep"}
+                  "retries", "repetitions", "grid", "list", "random", "keep", "max_runs",
+                  "timeout_s"}
+DEFAULT_MAX_RUNS = 10_000
+"""Most runs a sweep may have unless its ``max_runs`` (or ``--max-runs``) says more; the
+count is checked before any run is listed."""
+DEFAULT_TIMEOUT_S = 600.0
+"""Wall-clock limit of one run of a sweep unless its ``timeout_s`` says otherwise: a run
+that exceeds it is a failed row (the paper scenario takes about 2 s)."""
 # What a sweep may keep of each run folder besides run.json and metrics.json.
 KEEPABLE = ("results", "figures")
 REPETITION_KEYS = {"count", "parameter", "first"}
@@ -91,6 +98,10 @@ class Sweep:
     keep : tuple of str
         What each run's folder (``runs/<run_id>/``) keeps besides ``run.json`` and
         ``metrics.json``: ``"results"`` (results.csv), ``"figures"``.
+    max_runs : int
+        The sweep is refused with more runs than this.
+    timeout_s : float
+        Wall-clock limit of one run (s).
     """
 
     name: str
@@ -111,6 +122,19 @@ class Sweep:
     source: str | None = None
     base_dir: str = "."
     keep: tuple[str, ...] = ()
+    max_runs: int = DEFAULT_MAX_RUNS
+    timeout_s: float = DEFAULT_TIMEOUT_S
+
+    @property
+    def run_count(self) -> int:
+        """How many runs the sweep lists (before coinciding points are merged), counted
+        without listing them."""
+        count = self.repetitions * (self.draws if self.random else 1)
+        for values in self.grid.values():
+            count *= len(values)
+        if self.zipped:
+            count *= len(next(iter(self.zipped.values())))
+        return count
 
     def base_scenario(self, parameters: dict) -> str:
         """The base scenario of a run, as ``load_scenario`` takes it."""
@@ -155,13 +179,16 @@ class RunSpec:
 
 # --------------------------------------------------------------------------- sweep files
 
-def load_sweep(path_or_name: str | Path) -> Sweep:
+def load_sweep(path_or_name: str | Path, max_runs: int | None = None) -> Sweep:
     """Read and validate a sweep file.
 
     Parameters
     ----------
     path_or_name : str or Path
         A TOML file, or the stem of one in ``orchestration/sweeps/``.
+    max_runs : int, optional
+        Most runs allowed (default: the file's ``max_runs``, else
+        :data:`DEFAULT_MAX_RUNS`).
 
     Raises
     ------
@@ -182,13 +209,13 @@ def load_sweep(path_or_name: str | Path) -> Sweep:
         raise SweepFileError(f"{path}: TOML syntax error: {exc}") from None
     try:
         return sweep_from_table(table, name=path.stem, base_dir=path.parent,
-                                source=str(path.resolve()))
+                                source=str(path.resolve()), max_runs=max_runs)
     except SweepFileError as exc:
         raise SweepFileError(f"{path}: {exc}") from None
 
 
 def sweep_from_table(table: dict, name: str = "sweep", base_dir: Path | None = None,
-                     source: str | None = None) -> Sweep:
+                     source: str | None = None, max_runs: int | None = None) -> Sweep:
     """Validate a parsed sweep table (the content of a sweep file) into a :class:`Sweep`.
 
     A ``scenario`` ending in ``.toml`` is a path, relative to ``base_dir``; anything else is
@@ -206,9 +233,17 @@ def sweep_from_table(table: dict, name: str = "sweep", base_dir: Path | None = N
     for item in fixed:
         if "=" not in item or not item.split("=", 1)[0].strip():
             raise SweepFileError(f"'set' entry {item!r} is not 'component.variable=value'")
-    grid = {k: _values(f"grid.{k}", v) for k, v in _flatten(_table(table, "grid"),
-                                                          leaf=_is_range).items()}
-    zipped = {k: _values(f"list.{k}", v) for k, v in _flatten(_table(table, "list")).items()}
+    if max_runs is None:
+        max_runs = _integer(table, "max_runs", DEFAULT_MAX_RUNS, minimum=1)
+    timeout_s = table.get("timeout_s", DEFAULT_TIMEOUT_S)
+    if isinstance(timeout_s, bool) or not isinstance(timeout_s, (int, float)) \
+            or not (0 < timeout_s < math.inf):
+        raise SweepFileError(f"'timeout_s' must be a positive number of seconds, got "
+                             f"{timeout_s!r}")
+    grid = {k: _values(f"grid.{k}", v, max_runs)
+            for k, v in _flatten(_table(table, "grid"), leaf=_is_range).items()}
+    zipped = {k: _values(f"list.{k}", v, max_runs)
+              for k, v in _flatten(_table(table, "list")).items()}
     lengths = {k: len(v) for k, v in zipped.items()}
     if len(set(lengths.values())) > 1:
         raise SweepFileError(f"[list] parameters must have equal lengths, got {lengths}")
@@ -249,13 +284,20 @@ def sweep_from_table(table: dict, name: str = "sweep", base_dir: Path | None = N
     group = table.get("group")
     if group is not None and group not in names:
         raise SweepFileError(f"'group' = {group!r} is not a varied parameter; varied: {names}")
-    return Sweep(name=str(table.get("name", name)), scenario=scenario,
-                 metrics=tuple(metrics), fixed=tuple(fixed), grid=grid, zipped=zipped,
-                 random=random, draws=draws or 0, seed=seed, repetitions=repetitions,
-                 repetition_parameter=repetition_parameter, first_repetition_value=first,
-                 group=group, retries=retries, description=str(table.get("description", "")),
-                 source=source, base_dir=str(Path(base_dir or ".").resolve()),
-                 keep=tuple(dict.fromkeys(keep)))
+    sweep = Sweep(name=str(table.get("name", name)), scenario=scenario,
+                  metrics=tuple(metrics), fixed=tuple(fixed), grid=grid, zipped=zipped,
+                  random=random, draws=draws or 0, seed=seed, repetitions=repetitions,
+                  repetition_parameter=repetition_parameter, first_repetition_value=first,
+                  group=group, retries=retries,
+                  description=str(table.get("description", "")), source=source,
+                  base_dir=str(Path(base_dir or ".").resolve()),
+                  keep=tuple(dict.fromkeys(keep)), max_runs=max_runs,
+                  timeout_s=float(timeout_s))
+    if sweep.run_count > max_runs:
+        raise SweepFileError(f"the sweep has {sweep.run_count} runs, more than max_runs = "
+                             f"{max_runs}; vary fewer values, or raise max_runs (the sweep "
+                             "file's key, or --max-runs)")
+    return sweep
 
 
 def _string_list(table, key, required=False):
@@ -312,7 +354,7 @@ def _scalar_ok(value) -> bool:
     return isinstance(value, (int, str, bool))
 
 
-def _values(key: str, value) -> tuple:
+def _values(key: str, value, max_runs: int = DEFAULT_MAX_RUNS) -> tuple:
     if _is_range(value):
         unknown = sorted(set(value) - RANGE_KEYS)
         if unknown:
@@ -326,6 +368,9 @@ def _values(key: str, value) -> tuple:
         scale = value.get("scale", "linear")
         if num < 1:
             raise SweepFileError(f"{key!r}: 'num' must be >= 1, got {num}")
+        if num > max_runs:
+            raise SweepFileError(f"{key!r}: a range of {num} points is more than the "
+                                 f"sweep's max_runs = {max_runs} runs")
         if scale == "linear":
             return tuple(float(v) for v in np.linspace(start, stop, num))
         if scale == "log":

@@ -7,8 +7,11 @@ Kept apart from :mod:`passive_arm.studies.sweep` so that reading a sweep file do
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
+import os
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +29,55 @@ class RunRequest:
     scenario: object
     metrics: tuple[str, ...]
     keep: tuple[str, ...] = ()
+    timeout_s: float = 600.0
+
+
+GRACE_S = 30.0
+"""Seconds a run over its limit has to stop before its worker process is ended (a run hung
+in compiled code never returns to Python, where the timeout is raised)."""
+EXIT_HUNG_RUN = 70
+
+
+class RunTimeout(Exception):
+    """A sweep run over its wall-clock limit."""
+
+
+class _Watchdog:
+    """Raises :class:`RunTimeout` in the thread that made it, ``seconds`` later, unless it
+    was left before; ends the process if the run still has not stopped ``GRACE_S`` after."""
+
+    def __init__(self, seconds: float):
+        self.seconds = seconds
+        self.thread = threading.get_ident()
+        self.lock = threading.Lock()
+        self.done = self.fired = False
+        self.timer = threading.Timer(seconds, self._fire)
+        self.timer.daemon = True
+
+    def _fire(self):
+        with self.lock:
+            if self.done:
+                return
+            self.fired = True
+            ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(self.thread),
+                                                       ctypes.py_object(RunTimeout))
+        last_resort = threading.Timer(GRACE_S, self._end_process)
+        last_resort.daemon = True
+        last_resort.start()
+
+    def _end_process(self):
+        with self.lock:
+            if not self.done:
+                os._exit(EXIT_HUNG_RUN)
+
+    def __enter__(self):
+        self.timer.start()
+        return self
+
+    def __exit__(self, *exc):
+        with self.lock:
+            self.done = True
+            self.timer.cancel()
 
 
 @dataclass(frozen=True)
@@ -138,9 +190,12 @@ def execute_run(request: RunRequest, fmu_source) -> dict:
             scenario = Scenario.from_dict(scenario)
         with tempfile.TemporaryDirectory(prefix="passive-arm-run-") as scratch:
             # The client built the FMUs once; a worker only reads them.
-            run = run_to_folder(scenario, Path(scratch) / request.run_id,
-                                fmu_source.resolve(), outputs=(METRICS, *request.keep),
-                                build=False)
+            with _Watchdog(request.timeout_s) as watchdog:
+                run = run_to_folder(scenario, Path(scratch) / request.run_id,
+                                    fmu_source.resolve(), outputs=(METRICS, *request.keep),
+                                    build=False)
+            if watchdog.fired:
+                raise RunTimeout
             outcome["files"] = {p.relative_to(run.folder).as_posix(): p.read_bytes()
                                 for p in sorted(run.folder.rglob("*")) if p.is_file()}
         outcome["status"] = run.result.status
@@ -155,6 +210,10 @@ def execute_run(request: RunRequest, fmu_source) -> dict:
                                  if isinstance(v, (int, float)) or v is None)
                 raise ValueError(f"metric(s) {missing} not computed; available: {numeric}")
             outcome["metrics"] = {m: computed[m] for m in request.metrics}
+    except RunTimeout:
+        outcome["status"] = "failed"
+        outcome["error"] = (f"timed out: the run took more than its {request.timeout_s:g} s "
+                            "(the sweep's timeout_s)")
     except Exception as exc:  # noqa: BLE001 - any failure of a run is that run's result
         outcome["status"] = "failed"
         outcome["error"] = f"{type(exc).__name__}: {exc}"

@@ -46,6 +46,10 @@ from .base import Actuator, Signal
 from .motor import MOTOR_PARAMETERS, RE40_HD160, MotorParameters
 
 MAX_SUBSTEP = Parameter.positive("max_substep", 5e-4, "s", "longest internal substep")
+MAX_SUBSTEPS = 1_000_000
+"""Most substeps one step may take (a tiny ``max_substep`` is refused, not run for hours)."""
+MAX_CACHED_STEPS = 64
+"""Distinct step lengths whose discretisation is kept (a host varying every step)."""
 
 
 class DCMotor(Actuator):
@@ -124,6 +128,13 @@ class DCMotor(Actuator):
         cached = self._substeps_cache.get(key)
         if cached is None:
             n = max(1, math.ceil(dt / self.max_substep - 1e-9))
+            if n > MAX_SUBSTEPS:
+                raise ValueError(f"DCMotor: max_substep = {self.max_substep!r} s would take "
+                                 f"{n} substeps for a step of {dt!r} s (at most "
+                                 f"{MAX_SUBSTEPS}); use a larger max_substep or shorter "
+                                 "steps")
+            if len(self._substeps_cache) >= MAX_CACHED_STEPS:
+                self._substeps_cache.clear()
             h = dt / n
             modes = tuple(tuple(float(v) for v in
                                 np.concatenate([ad.ravel(), bd.ravel(), gx[0], gu[0]]))

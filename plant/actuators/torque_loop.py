@@ -30,6 +30,8 @@ DAMPING_RATIO = Parameter.positive("damping_ratio", 0.7, "1",
                                    "damping ratio zeta of the torque loop")
 TAU_MAX = Parameter.positive("tau_max", 100.0, "N.m",
                              "torque limit (command and delivered torque)")
+MAX_CACHED_STEPS = 64
+"""Distinct step lengths whose discretisation is kept (a host varying every step)."""
 # The motor constants behind the loop that its electrical outputs need.
 MOTOR_NAMES = ("resistance", "inductance", "torque_constant", "back_emf_constant",
                "gear_ratio", "gear_efficiency")
@@ -88,6 +90,8 @@ class TorqueLoopActuator(Actuator):
             A, B, C = np.asarray(d.A), np.asarray(d.B).ravel(), np.asarray(d.C).ravel()
             cached = (float(A[0, 0]), float(A[0, 1]), float(A[1, 0]), float(A[1, 1]),
                       float(B[0]), float(B[1]), float(C[0]), float(C[1]))
+            if len(self._discrete) >= MAX_CACHED_STEPS:
+                self._discrete.clear()
             self._discrete[key] = cached
         return cached
 

@@ -14,7 +14,8 @@ import pytest
 from passive_arm.engine.master import RunInterrupted, run
 from passive_arm.engine.scenario import load_scenario
 
-pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")]
 
 # Long enough (about 30 s) never to finish before the signal.
 LONG = ["--set", "experiment.stop_time=600", "--set", "events.0.time=1",

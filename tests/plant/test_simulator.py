@@ -3,6 +3,7 @@ state save/restore and input checking."""
 
 import json
 import math
+import time
 
 import numpy as np
 import pytest
@@ -355,3 +356,13 @@ def test_initialize_gives_the_outputs_of_the_first_step_start():
     for s in (sim, stepped):
         s.step(0.0, DT, 4.0, 1.0, 0.0)
     assert sim.get_state() == stepped.get_state()
+
+
+@pytest.mark.parametrize("internal_step, dt", [(1e-12, 1e-3), (1e-3, 1e6)])
+def test_a_step_that_would_take_too_many_internal_steps_is_refused(internal_step, dt):
+    sim = PassiveArmSimulator(ArmParameters(), internal_step=internal_step)
+    sim.initialize(0.0, 0.0, 1.0, 0.0, 0.0)
+    started = time.perf_counter()
+    with pytest.raises(ValueError, match=r"internal_step = .* RK4 steps .*at most 1000000"):
+        sim.step(0.0, dt, 1.0, 1.0, 0.0)
+    assert time.perf_counter() - started < 1.0

@@ -3,6 +3,7 @@
 import csv
 import json
 import math
+import time
 
 import pytest
 
@@ -209,3 +210,37 @@ def test_results_file_refuses_overwrite_drops_partial_row_and_checks_columns(tmp
     other = sweep_from_table(table(grid={"controller.K": [0.1]}))
     with pytest.raises(ValueError, match="controller.K"):
         _open_results(path, csv_columns(other), resume=True)
+
+
+@pytest.mark.parametrize("extra, named", [
+    (dict(grid={"plant": {"m3": {"start": 0.5, "stop": 1.0, "num": 100_000_000}}}),
+     "range of 100000000 points"),
+    (dict(repetitions={"count": 1_000_000_000, "parameter": "plant.disturbance_seed"}),
+     "1000000000 runs"),
+    (dict(grid={"plant.m3": [0.5, 0.6]}, list={"plant.m2": list(range(6_000))}),
+     "12000 runs"),
+])
+def test_a_sweep_of_too_many_runs_is_refused_before_they_are_listed(extra, named):
+    started = time.perf_counter()
+    with pytest.raises(SweepFileError, match=named):
+        sweep_from_table(table(**extra))
+    assert time.perf_counter() - started < 1.0
+
+
+def test_max_runs_and_timeout_are_sweep_file_keys():
+    sweep = sweep_from_table(table(list={"plant.m2": list(range(20))}, max_runs=20,
+                                   timeout_s=5))
+    assert sweep.run_count == 20 and sweep.timeout_s == 5.0
+    with pytest.raises(SweepFileError, match="max_runs = 19"):
+        sweep_from_table(table(list={"plant.m2": list(range(20))}, max_runs=19))
+    with pytest.raises(SweepFileError, match="timeout_s"):
+        sweep_from_table(table(timeout_s=-1))
+
+
+def test_a_second_writer_of_one_sweep_folder_is_refused(tmp_path):
+    from passive_arm.studies.sweep import FolderLock, run_sweep
+
+    with FolderLock(tmp_path):
+        with pytest.raises(FileExistsError, match="another command is writing"):
+            run_sweep(sweep_from_table(table()), tmp_path)
+    assert not (tmp_path / "sweep.csv").exists()

@@ -11,6 +11,7 @@ import os
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -19,6 +20,7 @@ import pytest
 from passive_arm.studies.sweep import _resolve, read_rows, run_sweep
 from passive_arm.studies.sweep_file import expand_runs, sweep_from_table
 from passive_arm.studies.sweep_worker import FmuFolder, RunRequest, execute_run
+from support.toys import build_toys
 
 pytestmark = pytest.mark.slow
 
@@ -203,3 +205,23 @@ def test_worker_deaths_retry_then_fail_the_run(tmp_path, scheduler, fmu_dir):
     assert rows[str(KILL_GAMMA)]["status"] == "failed"
     assert "KilledWorker" in rows[str(KILL_GAMMA)]["error"]
     assert Path(tmp_path / "figures").is_dir()
+
+
+def test_a_run_over_its_time_limit_is_a_failed_row(tmp_path, scheduler, fmu_dir):
+    toys = build_toys(tmp_path / "models", tmp_path / "toys")
+    scenario = tmp_path / "with_a_hanging_part.toml"
+    scenario.write_text(textwrap.dedent(f"""\
+        extends = "paper_afsc"
+        connections = ["controller.tau1_cmd -> faulty.u"]
+        [components.faulty]
+        fmu = "{toys['ToyFaulty']}"
+        """))
+    sweep = tiny(scenario=str(scenario), timeout_s=3.0,
+                 list={"faulty.hang_time": [1e9, 0.1]})
+    started = time.perf_counter()
+    summary = run_sweep(sweep, tmp_path / "out", scheduler=scheduler, fmu_dir=fmu_dir)
+    rows = {r["faulty.hang_time"]: r for r in read_rows(tmp_path / "out" / "sweep.csv")}
+    assert rows["1000000000.0"]["status"] == "ok"
+    assert rows["0.1"]["status"] == "failed"
+    assert "timed out" in rows["0.1"]["error"] and "3 s" in rows["0.1"]["error"]
+    assert summary.runs == 2 and time.perf_counter() - started < 60.0

@@ -4,8 +4,8 @@
   held over the step (the double integrator has a closed-form solution).
 - ``ToyPD``: ``u = -kp (x - x_ref) - kd v`` from the inputs at the step's start, held over
   the step (a sampled controller); counts its steps (an Integer output).
-- ``ToyFaulty``: raises in ``do_step`` from ``fail_time`` on, or returns NaN from
-  ``nan_time`` on.
+- ``ToyFaulty``: raises in ``do_step`` from ``fail_time`` on, returns NaN from
+  ``nan_time`` on, or never returns from the step at ``hang_time``.
 """
 
 from __future__ import annotations
@@ -106,6 +106,7 @@ class ToyFaulty(CoreSlave):
     variables = (
         parameter("fail_time", 1e9, "s", "do_step raises from this time on"),
         parameter("nan_time", 1e9, "s", "y is NaN from this time on"),
+        parameter("hang_time", 1e9, "s", "the step at this time never ends"),
         input("u", 0.0, "1", "ignored input"),
         output("y", "s", "time at the end of the step"),
     )
@@ -115,6 +116,8 @@ class ToyFaulty(CoreSlave):
         self.y = 0.0
 
     def step_core(self, t, dt):
+        while t >= self.hang_time - 1e-12:
+            pass
         if t >= self.fail_time - 1e-12:
             raise ValueError(f"ToyFaulty: deliberate failure at t = {t:.6g} s")
         self.y = math.nan if t + dt >= self.nan_time - 1e-12 else t + dt
