@@ -49,6 +49,8 @@ TIME_TOLERANCE = 1e-6
 STATE_CORE = "core"
 STATE_HEADER = "fmu"
 STATE_INVALID = "unreadable"
+# The tool name of this project's vendor annotations in a modelDescription.xml.
+VENDOR_TOOL = "passive-arm"
 INITIALIZING_GETTERS = ("get_real", "get_integer", "get_boolean")
 INPUT = "input"
 OUTPUT = "output"
@@ -181,6 +183,13 @@ def parameter_variables(parameters) -> tuple[Variable, ...]:
                  for p in parameters)
 
 
+def input_variables(parameters) -> tuple[Variable, ...]:
+    """FMU inputs declared as :class:`passive_arm.plant.parameters.Parameter` (start value,
+    unit, meaning and allowed range)."""
+    return tuple(Variable(p.name, INPUT, p.default, p.unit, p.description, p.integer, p)
+                 for p in parameters)
+
+
 def actuator_variables(core_class, starts: dict) -> tuple[Variable, ...]:
     """Every variable of an actuator FMU: the core's declared parameters, the actuator
     interface's inputs (start values from ``starts``, else 0) and outputs."""
@@ -261,6 +270,13 @@ class CoreSlave(Fmi2Slave):
         """Current values of the variables of one causality, by name."""
         return {v.name: getattr(self, v.name) for v in self.variables
                 if v.causality == causality}
+
+    def check_declared(self) -> None:
+        """Raise ``ValueError`` naming the first variable outside its declared range (the
+        FMU's own check, for hosts that do not honour min/max)."""
+        for var in self.variables:
+            if var.declared is not None:
+                var.declared.check(getattr(self, var.name), self.modelName)
 
     def check_finite(self, causality: str) -> None:
         """Raise ``ValueError`` naming the first non-finite variable of a causality."""
@@ -448,6 +464,7 @@ class CoreSlave(Fmi2Slave):
             self._require("fmi2ExitInitializationMode", INITIALIZATION)
             self.check_finite(PARAMETER)
             self.check_finite(INPUT)
+            self.check_declared()
             self.create_core()
             self.update_outputs()
         except BaseException as error:
@@ -580,10 +597,34 @@ class CoreSlave(Fmi2Slave):
             # The schema wants UnitDefinitions right after the CoSimulation element.
             root.insert(1, definitions)
         by_name = {v.name: v for v in self.variables}
+        open_below = []
         for scalar in root.find("ModelVariables"):
             var = by_name.get(scalar.get("name"))
-            if var is not None and var.unit is not None:
-                scalar.find("Real").set("unit", var.unit)
+            if var is None:
+                continue
+            element = scalar.find("Integer" if var.integer else "Real")
+            if var.unit is not None:
+                element.set("unit", var.unit)
+            declared = var.declared
+            if declared is not None:
+                low, high = ((min(declared.allowed), max(declared.allowed))
+                             if declared.choices is not None
+                             else (declared.low, declared.high))
+                for attribute, bound in (("min", low), ("max", high)):
+                    if math.isfinite(bound):
+                        element.set(attribute, repr(int(bound) if var.integer
+                                                    else float(bound)))
+                if declared.low_open:
+                    open_below.append(var.name)
+        if open_below:
+            # FMI's min is inclusive: which minima the value must stay strictly above is
+            # said here, for hosts (ours) that check values before they instantiate.
+            vendor = Element("VendorAnnotations")
+            # FMI 2.0's schema allows one element of any content in a Tool.
+            ranges = SubElement(SubElement(vendor, "Tool", name=VENDOR_TOOL), "Ranges")
+            for name in open_below:
+                SubElement(ranges, "ExclusiveMinimum", variable=name)
+            root.insert(list(root).index(root.find("ModelVariables")), vendor)
         return root
 
 

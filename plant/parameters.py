@@ -37,6 +37,8 @@ class Parameter(NamedTuple):
         one of ``choice_values`` when given.
     choice_values : tuple of int, optional
         The integers of an enumeration whose values are not 0, 1, 2...
+    whole : bool
+        An integer in ``[low, high]`` (e.g. a seed), not an enumeration.
     """
 
     name: str
@@ -48,11 +50,12 @@ class Parameter(NamedTuple):
     low_open: bool = False
     choices: tuple[str, ...] | None = None
     choice_values: tuple[int, ...] | None = None
+    whole: bool = False
 
     @property
     def integer(self) -> bool:
-        """An enumeration (an FMI Integer)."""
-        return self.choices is not None
+        """An enumeration or a whole number (an FMI Integer)."""
+        return self.whole or self.choices is not None
 
     @property
     def allowed(self) -> tuple[int, ...]:
@@ -61,8 +64,10 @@ class Parameter(NamedTuple):
 
     def range_text(self) -> str:
         """The allowed values in words, e.g. ``> 0``, ``in [0, 1]``, ``0 CSMC, 1 ...``."""
-        if self.integer:
+        if self.choices is not None:
             return ", ".join(f"{v} {c}" for v, c in zip(self.allowed, self.choices))
+        if self.whole:
+            return f"an integer in [{self.low:g}, {self.high:g}]"
         low_bounded, high_bounded = math.isfinite(self.low), math.isfinite(self.high)
         if low_bounded and high_bounded:
             return f"in {'(' if self.low_open else '['}{self.low:g}, {self.high:g}]"
@@ -94,6 +99,11 @@ class Parameter(NamedTuple):
         return cls(name, default, unit, description, low=low, high=high, low_open=low_open)
 
     @classmethod
+    def whole_number(cls, name, default, description, low, high) -> "Parameter":
+        """An integer in ``[low, high]``."""
+        return cls(name, default, None, description, low=low, high=high, whole=True)
+
+    @classmethod
     def choice(cls, name, default, choices, description, values=None) -> "Parameter":
         """An enumeration: one of ``choices`` (meanings), stored as its integer."""
         return cls(name, default, None, description, choices=tuple(choices),
@@ -103,7 +113,12 @@ class Parameter(NamedTuple):
         """``value`` as the parameter's type; ``ValueError`` naming the parameter, the
         value and the allowed range when it is outside it."""
         where = f"{owner}: {self.name}" if owner else self.name
-        if self.integer:
+        if self.whole:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not float(value).is_integer() or not self.low <= value <= self.high:
+                raise ValueError(f"{where} = {value!r} must be {self.range_text()}")
+            return int(value)
+        if self.choices is not None:
             if value in self.choices:  # given by meaning, e.g. law = "afsc"
                 return self.allowed[self.choices.index(value)]
             if isinstance(value, bool) or not isinstance(value, (int, float)) \

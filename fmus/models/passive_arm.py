@@ -4,9 +4,21 @@ import math
 
 from pythonfmu import DefaultExperiment
 
-from ..framework import CoreSlave, input, output, parameter, parameter_variables
+from ..framework import CoreSlave, input_variables, output, parameter_variables
 from ...plant.arm import ARM_PARAMETERS, ArmParameters
+from ...plant.parameters import Parameter as P
 from ...plant.simulator import PassiveArmSimulator
+
+INITIAL_STATE = (
+    P.finite("q1_0", 0.0, "rad", "initial angle of link 1 (absolute)"),
+    P.finite("q2_0", 0.0, "rad", "initial angle of joint 2 (relative)"),
+    P.finite("q3_0", 0.0, "rad", "initial angle of joint 3 (relative)"),
+    P.finite("qd1_0", 0.0, "rad/s", "initial speed of joint 1"),
+    P.finite("qd2_0", 0.0, "rad/s", "initial speed of joint 2"),
+    P.finite("qd3_0", 0.0, "rad/s", "initial speed of joint 3"),
+)
+# numpy's PCG64 takes any seed >= 0; an FMI Integer holds up to 2^31 - 1.
+SEED = P.whole_number("disturbance_seed", 0, "seed of the random torque", 0, 2**31 - 1)
 
 
 class PassiveArm(CoreSlave):
@@ -17,39 +29,39 @@ class PassiveArm(CoreSlave):
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=0.01)
     variables = (
         *parameter_variables(ARM_PARAMETERS),
-        parameter("q1_0", 0.0, "rad", "initial angle of link 1 (absolute)"),
-        parameter("q2_0", 0.0, "rad", "initial angle of joint 2 (relative)"),
-        parameter("q3_0", 0.0, "rad", "initial angle of joint 3 (relative)"),
-        parameter("qd1_0", 0.0, "rad/s", "initial speed of joint 1"),
-        parameter("qd2_0", 0.0, "rad/s", "initial speed of joint 2"),
-        parameter("qd3_0", 0.0, "rad/s", "initial speed of joint 3"),
-        parameter("brake2_capacity", 0.0, "N.m", "holding torque of brake 2 at command 1; "
-                  "0: ideal brake that never slips"),
-        parameter("brake3_capacity", 0.0, "N.m", "holding torque of brake 3 at command 1; "
-                  "0: ideal brake that never slips"),
-        parameter("f_uncertainty", 0.0, "1",
-                  "c scaled by 1 + f_uncertainty sin(2 pi t / uncertainty_period) (eq. 5.2)"),
-        parameter("b_uncertainty", 0.0, "1",
-                  "tau1 scaled by 1 + b_uncertainty sin(2 pi t / uncertainty_period) "
-                  "(eq. 5.3)"),
-        parameter("uncertainty_period", 3.0, "s", "period of the uncertainty sinusoid"),
-        parameter("friction_viscous", 0.0, "N.m.s/rad", "viscous friction on every joint"),
-        parameter("friction_coulomb", 0.0, "N.m", "Coulomb friction on every joint "
-                  "(smoothed: tanh(qd / friction_smoothing_speed))"),
-        parameter("friction_smoothing_speed", 0.01, "rad/s",
-                  "speed over which the Coulomb friction changes sign"),
-        parameter("disturbance_std", 0.0, "N.m", "standard deviation of the random torque "
-                  "on joint 1, one normal draw per internal step"),
-        parameter("disturbance_seed", 0, None, "seed of the random torque", integer=True),
-        parameter("hf_disturbance_amplitude", 0.0, "N.m",
-                  "amplitude of the sinusoidal torque on joint 1"),
-        parameter("hf_disturbance_frequency", 25.0, "Hz",
-                  "frequency of the sinusoidal torque on joint 1"),
-        parameter("internal_step", 1e-3, "s", "RK4 step, <= the communication step"),
-        input("tau1", 2.0, "N.m", "actuator torque at joint 1"),
-        input("brake2", 1.0, "1", "brake 2 command, 0 released .. 1 engaged"),
-        input("brake3", 0.0, "1", "brake 3 command, 0 released .. 1 engaged"),
-        input("payload_mass", 0.0, "kg", "payload added to the end-effector mass m3"),
+        *parameter_variables(INITIAL_STATE),
+        *parameter_variables((
+            P.non_negative("brake2_capacity", 0.0, "N.m", "holding torque of brake 2 at "
+                           "command 1; 0: ideal brake that never slips"),
+            P.non_negative("brake3_capacity", 0.0, "N.m", "holding torque of brake 3 at "
+                           "command 1; 0: ideal brake that never slips"),
+            P.finite("f_uncertainty", 0.0, "1", "c scaled by 1 + f_uncertainty "
+                     "sin(2 pi t / uncertainty_period) (eq. 5.2)"),
+            P.finite("b_uncertainty", 0.0, "1", "tau1 scaled by 1 + b_uncertainty "
+                     "sin(2 pi t / uncertainty_period) (eq. 5.3)"),
+            P.positive("uncertainty_period", 3.0, "s", "period of the uncertainty sinusoid"),
+            P.non_negative("friction_viscous", 0.0, "N.m.s/rad",
+                           "viscous friction on every joint"),
+            P.non_negative("friction_coulomb", 0.0, "N.m", "Coulomb friction on every joint "
+                           "(smoothed: tanh(qd / friction_smoothing_speed))"),
+            P.positive("friction_smoothing_speed", 0.01, "rad/s",
+                       "speed over which the Coulomb friction changes sign"),
+            P.non_negative("disturbance_std", 0.0, "N.m", "standard deviation of the random "
+                           "torque on joint 1, one normal draw per internal step"),
+            SEED,
+            P.non_negative("hf_disturbance_amplitude", 0.0, "N.m",
+                           "amplitude of the sinusoidal torque on joint 1"),
+            P.positive("hf_disturbance_frequency", 25.0, "Hz",
+                       "frequency of the sinusoidal torque on joint 1"),
+            P.positive("internal_step", 1e-3, "s", "RK4 step, <= the communication step"),
+        )),
+        *input_variables((
+            P.finite("tau1", 2.0, "N.m", "actuator torque at joint 1"),
+            P.bounded("brake2", 1.0, "1", "brake 2 command, 0 released .. 1 engaged", 0, 1),
+            P.bounded("brake3", 0.0, "1", "brake 3 command, 0 released .. 1 engaged", 0, 1),
+            P.non_negative("payload_mass", 0.0, "kg",
+                           "payload added to the end-effector mass m3"),
+        )),
         output("q1", "rad", "angle of link 1 (absolute)"),
         output("q2", "rad", "angle of joint 2 (relative)"),
         output("q3", "rad", "angle of joint 3 (relative)"),

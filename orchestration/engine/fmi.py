@@ -18,6 +18,7 @@ import zipfile
 from ctypes import byref
 from functools import lru_cache
 from pathlib import Path
+from xml.etree import ElementTree
 
 import fmpy
 from fmpy import extract, read_model_description
@@ -233,6 +234,26 @@ def model_description(path):
     return _model_description(fmu_sha256(path), str(Path(path).resolve()))
 
 
+VENDOR_TOOL = "passive-arm"
+"""The tool name of passive-arm's vendor annotations in a modelDescription.xml."""
+
+
+@lru_cache(maxsize=None)
+def _exclusive_minima(sha256: str, path: str) -> frozenset:
+    with zipfile.ZipFile(path) as archive:
+        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    return frozenset(entry.get("variable") for tool in root.iter("Tool")
+                     if tool.get("name") == VENDOR_TOOL
+                     for entry in tool.iter("ExclusiveMinimum"))
+
+
+def exclusive_minima(path) -> frozenset:
+    """Names of the variables whose ``min`` the value must stay strictly above, from the
+    FMU's vendor annotation (empty for an FMU without one)."""
+    model_description(path)  # a readable FMU first
+    return _exclusive_minima(fmu_sha256(path), str(Path(path).resolve()))
+
+
 def unit_of(variable) -> str:
     """A variable's unit string ("" when it has none)."""
     if variable.unit:
@@ -297,7 +318,8 @@ class FmuInstance:
             variable = self.variables[name]
             refs, vals = groups[variable.type]
             refs.append(variable.valueReference)
-            vals.append(value)
+            # A whole number written 3.0 (TOML) is the Integer 3 (checked by the system).
+            vals.append(int(value) if variable.type == "Integer" else value)
         if groups["Real"][0]:
             self.slave.setReal(*groups["Real"])
         if groups["Integer"][0]:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from passive_arm.engine.fmi import model_description
+from passive_arm.engine.fmi import exclusive_minima, model_description, unit_of
 from passive_arm.engine.scenario import Scenario, ScenarioError
 
 SETTABLE = ("parameter", "input")
@@ -52,14 +52,46 @@ def _variable(variables: dict, component: str, name: str, what: str):
     return variables[component][name]
 
 
-def _check_value(variable, value, where: str) -> None:
+FMI_INTEGER_RANGE = (-2**31, 2**31 - 1)
+
+
+def _check_value(variable, value, where: str, exclusive_minima=frozenset()) -> None:
+    """Raise ScenarioError when ``value`` does not fit the variable: its type, FMI's Integer
+    range, and the range its model description declares (``min``/``max``, and the minima
+    the FMU's vendor annotation says are exclusive)."""
     if variable.type not in VALUE_TYPES:
         raise ScenarioError(f"{where}: {variable.name} is a {variable.type} variable; only "
                             f"{VALUE_TYPES} can be set")
-    if variable.type == "Integer" and (isinstance(value, bool) or value != int(value)):
-        raise ScenarioError(f"{where} = {value!r}: {variable.name} is an Integer variable")
-    if variable.type == "Boolean" and not isinstance(value, bool) and value not in (0, 1):
-        raise ScenarioError(f"{where} = {value!r}: {variable.name} is a Boolean variable")
+    if variable.type == "Boolean":
+        if not isinstance(value, bool) and value not in (0, 1):
+            raise ScenarioError(f"{where} = {value!r}: {variable.name} is a Boolean variable")
+        return
+    if variable.type == "Integer":
+        if isinstance(value, bool) or not float(value).is_integer():
+            raise ScenarioError(f"{where} = {value!r}: {variable.name} is an Integer "
+                                "variable (a whole number)")
+        low, high = FMI_INTEGER_RANGE
+        if not low <= value <= high:
+            raise ScenarioError(f"{where} = {value!r} does not fit an FMI Integer "
+                                f"[{low}, {high}]")
+    minimum = None if variable.min is None else float(variable.min)
+    maximum = None if variable.max is None else float(variable.max)
+    exclusive = variable.name in exclusive_minima
+    below = minimum is not None and (value <= minimum if exclusive else value < minimum)
+    above = maximum is not None and value > maximum
+    if below or above:
+        number = (lambda x: f"{int(x)}") if variable.type == "Integer" else (
+            lambda x: f"{x:g}")
+        bounds = []
+        if minimum is not None:
+            bounds.append(f"{'>' if exclusive else '>='} {number(minimum)}")
+        if maximum is not None:
+            bounds.append(f"<= {number(maximum)}")
+        unit = f" {unit_of(variable)}" if unit_of(variable) else ""
+        meaning = f" ({variable.description})" if variable.type == "Integer" \
+            and variable.description else ""
+        raise ScenarioError(f"{where} = {value!r} is outside the range of {variable.name}: "
+                            f"{' and '.join(bounds)}{unit}{meaning}")
 
 
 def check_against_fmus(scenario: Scenario, paths: dict[str, Path]) -> dict[str, dict]:
@@ -78,6 +110,7 @@ def check_against_fmus(scenario: Scenario, paths: dict[str, Path]) -> dict[str, 
     """
     variables = {name: {v.name: v for v in model_description(path).modelVariables}
                  for name, path in paths.items()}
+    exclusive = {name: exclusive_minima(path) for name, path in paths.items()}
     connected = {(c.target, c.target_variable): c for c in scenario.connections}
     for name, component in scenario.components.items():
         for table in ("parameters", "start"):
@@ -91,7 +124,7 @@ def check_against_fmus(scenario: Scenario, paths: dict[str, Path]) -> dict[str, 
                     raise ScenarioError(f"{where}: input {name}.{var_name} is connected "
                                         f"({connected[name, var_name]}), a start value "
                                         "would be overwritten")
-                _check_value(variable, value, where)
+                _check_value(variable, value, where, exclusive[name])
     for connection in scenario.connections:
         where = f"connection {connection}"
         source = _variable(variables, connection.source, connection.source_variable, where)
@@ -115,7 +148,7 @@ def check_against_fmus(scenario: Scenario, paths: dict[str, Path]) -> dict[str, 
             if variable.causality != "input":
                 raise ScenarioError(f"{where}: {var_name} is an {variable.causality}; events "
                                     "set inputs only")
-            _check_value(variable, value, where)
+            _check_value(variable, value, where, exclusive[component])
     for endpoint in scenario.record or ():
         component, _, var_name = endpoint.partition(".")
         variable = _variable(variables, component, var_name, f"experiment.record {endpoint}")

@@ -16,7 +16,7 @@ from passive_arm.controller.digital import SlidingController
 from passive_arm.controller.digital import PARAMETERS as CONTROLLER_PARAMETERS
 from passive_arm.engine.fmi import model_description
 from passive_arm.engine.master import run
-from passive_arm.engine.scenario import Scenario, load_scenario
+from passive_arm.engine.scenario import ScenarioError, Scenario, load_scenario
 from passive_arm.plant.arm import ArmParameters
 from passive_arm.plant.simulator import PassiveArmSimulator
 
@@ -119,11 +119,11 @@ def test_payload_event_reaches_the_plant_at_its_time(fmu_dir):
     assert differs.min() == pytest.approx(0.101)
 
 
-def test_bad_input_to_the_plant_fails_the_run_with_its_message(fmu_dir):
+def test_bad_input_to_the_plant_is_refused_before_the_run_by_its_declared_range(fmu_dir):
+    # (The FMU's own check of the same value, for hosts that ignore min/max, is tested in
+    # tests/fmus/test_passive_arm.py.)
     data = paper_short(1e-3, stop_time=0.2)
     data["events"] = [{"time": 0.05, "set": {"plant.payload_mass": -1.0}}]
-    result = run(Scenario.from_dict(data), fmu_dir, build=False)
-    assert result.status == "failed"
-    assert result.error.startswith("component plant: fmi2DoStep at t = 0.05 s returned fmi2")
-    assert "payload_mass" in result.error
-    assert result.time[-1] == pytest.approx(0.05)
+    with pytest.raises(ScenarioError, match=r"event at t = 0.05 s: plant.payload_mass = -1.0 "
+                                            r"is outside the range of payload_mass: >= 0 kg"):
+        run(Scenario.from_dict(data), fmu_dir, build=False)

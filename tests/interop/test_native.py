@@ -87,13 +87,25 @@ def _exit_run(host, unzipped, md, environment):
                           capture_output=True, text=True, env=environment, timeout=120)
 
 
+def _freed_memory_used_at_exit(host, unzipped, md, environment) -> bool:
+    """Whether valgrind sees the wrapper's exit handler touch freed memory (deterministic,
+    where the abort it causes depends on the heap's layout)."""
+    output = next(v for v in md.modelVariables if v.causality == "output" and v.type == "Real")
+    run = subprocess.run(["valgrind", str(host), str(unzipped), md.coSimulation.modelIdentifier,
+                          md.guid, "0.001", "3", str(output.valueReference)],
+                         capture_output=True, text=True, env=environment, timeout=600)
+    blocks = run.stderr.split("\n==")
+    return any("Invalid" in block and "finalizePythonInterpreter" in "".join(
+        blocks[i:i + 4]) for i, block in enumerate(blocks))
+
+
 def test_a_native_host_exits_normally_after_our_fmus(host, fmu_paths, tmp_path):
     """pythonfmu 0.7.0's wrapper writes into freed heap memory at exit; a native host's
     exit() then aborts. Our FMUs release its interpreter helper first: 0 aborts in RUNS
-    runs of each; the same FMU with that switched off aborts. (The actuators that import
-    scipy and python-control are left out: Python's own finalisation in the wrapper's
-    thread can crash with those loaded, with or without this; native hosts should use the
-    native FMUs.)"""
+    runs of each, and valgrind sees no use of freed memory; the same FMU with that switched
+    off does use it. (The actuators that import scipy and python-control are left out:
+    Python's own finalisation in the wrapper's thread can crash with those loaded, with or
+    without this; native hosts should use the native FMUs.)"""
     environment = {**os.environ, "LD_PRELOAD": str(LIBPYTHON),
                    "PYTHONPATH": sysconfig.get_paths()["purelib"]}
     for name in ("PassiveArm", "SlidingController", "IdealActuator"):
@@ -101,9 +113,11 @@ def test_a_native_host_exits_normally_after_our_fmus(host, fmu_paths, tmp_path):
         unzipped = Path(extract(str(fmu_paths[name]), unzipdir=tmp_path / name))
         codes = [_exit_run(host, unzipped, md, environment).returncode for _ in range(RUNS)]
         assert codes == [0] * RUNS, (name, codes)
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is needed to show the bug without the workaround")
     md = read_model_description(str(fmu_paths["PassiveArm"]))
+    ours = tmp_path / "PassiveArm"
     stock = Path(extract(str(fmu_paths["PassiveArm"]), unzipdir=tmp_path / "stock"))
     _without_exit_hook(stock)
-    aborted = [_exit_run(host, stock, md, environment) for _ in range(3)]
-    assert any(run.returncode != 0 for run in aborted), "the abort did not reproduce"
-    assert any("corrupted" in run.stderr for run in aborted)
+    assert _freed_memory_used_at_exit(host, stock, md, environment)
+    assert not _freed_memory_used_at_exit(host, ours, md, environment)

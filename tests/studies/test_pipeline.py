@@ -29,7 +29,9 @@ def test_a_failing_rerun_leaves_nothing_of_the_previous_run(fmu_dir, tmp_path):
     folder = tmp_path / "run"
     first = run_to_folder("paper_afsc", folder, fmu_dir, SHORT)
     assert first.ok and any(name.endswith(".png") for name in _files(folder))
-    failed = run_to_folder("paper_afsc", folder, fmu_dir, [*SHORT, "plant.m3=-1"])
+    # Set centres out of order: the controller fails at initialisation, before any sample.
+    failed = run_to_folder("paper_afsc", folder, fmu_dir,
+                           [*SHORT, "controller.mf_center_2=-5.0"])
     assert not failed.ok
     files = _files(folder)
     assert not any(name.endswith(".png") for name in files), files
