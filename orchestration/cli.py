@@ -91,14 +91,17 @@ def _run(args) -> int:
         print(f"passive-arm run: no metrics.json: {_one_line(run.metrics_error)}",
               file=sys.stderr)
     result = run.result
+    warnings = "".join(f"; {n} fmi2Warning from {name}" for name, n in result.warnings.items())
     if not result.ok:
-        simulated = result.time[-1] if len(result.time) else 0.0
-        print(f"passive-arm run: {scenario.name} FAILED at t = {simulated:.6g} s: "
-              f"{_one_line(result.error)}; partial results in {out_dir}", file=sys.stderr)
+        failed_at = result.failed_at if result.failed_at is not None else result.end_time_s
+        print(f"passive-arm run: {scenario.name} FAILED at t = {failed_at:.6g} s: "
+              f"{_one_line(result.error)}{warnings}; partial results in {out_dir}",
+              file=sys.stderr)
         return EXIT_FAILED_RUN
     factor = scenario.stop_time / result.wall_time_s if result.wall_time_s > 0 else 0.0
     print(f"{scenario.name}: {result.steps_done} steps, {scenario.stop_time:g} s simulated "
-          f"in {result.wall_time_s:.2f} s ({factor:.0f}x real time); results in {out_dir}")
+          f"in {result.wall_time_s:.2f} s ({factor:.0f}x real time){warnings}; results in "
+          f"{out_dir}")
     return 0
 
 
@@ -192,7 +195,7 @@ def _export_ssp(args) -> int:
     from passive_arm.interop.export import export_ssp_command
 
     print(export_ssp_command(args.scenario, args.overrides, args.fmu_dir, args.out,
-                             warn=_warn(args)))
+                             DEFAULT_OUT, warn=_warn(args)))
     return 0
 
 
@@ -200,7 +203,7 @@ def _export_fmu(args) -> int:
     from passive_arm.interop.export import export_fmu_command
 
     print(export_fmu_command(args.scenario, args.overrides, args.fmu_dir, args.out,
-                             warn=_warn(args)))
+                             DEFAULT_OUT, warn=_warn(args)))
     return 0
 
 
@@ -298,14 +301,14 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.set_defaults(func=_sweep)
 
     for name, default_out, function, help_text in (
-            ("export-ssp", "system.ssp", _export_ssp,
+            ("export-ssp", f"{DEFAULT_OUT}/<scenario name>.ssp", _export_ssp,
              "write a scenario as an SSP 1.0 archive (libcosim-loadable, events as a "
              "libcosim scenario file)"),
-            ("export-fmu", "ClosedLoop.fmu", _export_fmu,
+            ("export-fmu", f"{DEFAULT_OUT}/ClosedLoop.fmu", _export_fmu,
              "write a scenario's closed loop as one FMU (fmpy container FMU)")):
         export = commands.add_parser(name, help=help_text)
         export.add_argument("scenario", help="scenario TOML file or shipped scenario name")
-        export.add_argument("--out", type=Path, default=Path(default_out),
+        export.add_argument("--out", type=Path, default=None,
                             help=f"file to write (default {default_out})")
         _add_overrides(export, "override, as for `run` (repeatable)")
         _add_fmu_dir(export)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+from contextlib import contextmanager
 import platform
 import sys
 from dataclasses import dataclass, field
@@ -93,16 +94,36 @@ def package_versions() -> dict:
     return versions
 
 
+@contextmanager
+def whole_file(path: Path):
+    """Yield a temporary name next to ``path`` to write the file under; renamed into place
+    when the block ends, removed if it raises (nothing half-written is left either way).
+
+    Raises
+    ------
+    IsADirectoryError
+        ``path`` is a folder (name the file to write).
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"{path} is a folder; give the path of the file to write")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(f".{path.name}.partial")
+    try:
+        yield partial
+        partial.replace(path)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
+
+
 def write_whole(path: Path, data: bytes | str) -> Path:
     """Write ``data`` to a temporary name next to ``path`` and rename it into place."""
-    path = Path(path)
-    partial = path.with_name(f".{path.name}.partial")
-    with open(partial, "wb") as stream:
+    with whole_file(path) as partial, open(partial, "wb") as stream:
         stream.write(data.encode() if isinstance(data, str) else data)
         stream.flush()
         os.fsync(stream.fileno())
-    partial.replace(path)
-    return path
+    return Path(path)
 
 
 def results_csv(result: RunResult) -> str:

@@ -204,9 +204,12 @@ def scenario_path(path_or_name) -> Path:
 def read_toml(path: Path) -> dict:
     """Parse a TOML file; a syntax error names the file and line."""
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a TOML file (not UTF-8 text: byte "
+                            f"{exc.object[exc.start]:#04x} at offset {exc.start})") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -219,6 +222,7 @@ def _read_chain(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         raise ScenarioError(f"{path}: 'extends' loops back on itself ({chain})")
     data = read_toml(path)
     _check_keys(data, TOP_KEYS, str(path))
+    _check_connections_list(data, str(path))
     _resolve_fmu_paths(data.get("components"), path.parent)
     base_name = data.pop("extends", None)
     if base_name is None:
@@ -385,11 +389,19 @@ def actuator_fragment(name: str, where: str) -> Path:
                         "their FMUs' model identifiers, or a fragment file path (*.toml)")
 
 
+def _check_connections_list(data: dict, where: str) -> None:
+    connections = data.get("connections", [])
+    if not isinstance(connections, list):
+        raise ScenarioError(f"{where}: connections = {connections!r} must be a list of "
+                            "'a.x -> b.y' strings, e.g. connections = [\"a.x -> b.y\"]")
+
+
 def _merge_actuator(data: dict, name, where: str) -> list[tuple[str, object]]:
     """Merge the fragment ``name`` into ``data``; returns its overrides."""
     path = actuator_fragment(name, where)
     fragment = read_toml(path)
     _check_keys(fragment, FRAGMENT_KEYS, str(path))
+    _check_connections_list(fragment, str(path))
     # The scenario's own settings win over the fragment's defaults.
     data["components"] = deep_merge(fragment.get("components", {}),
                                     data.get("components", {}))

@@ -46,6 +46,7 @@ from fmpy.container_fmu.config import Component, Connection
 from fmpy.model_description import (CoSimulation, DefaultExperiment, ModelDescription,
                                     ModelVariable, Unknown)
 
+from passive_arm.engine.results import whole_file
 from passive_arm.interop.ssp import (component_fmus, component_values, parse_connection,
                                scenario_dict)
 
@@ -171,16 +172,14 @@ def export_closed_loop_fmu(scenario, fmu_paths: dict[str, Path], out_file: Path)
         ``out_file``.
     """
     out_file = Path(out_file)
-    out_file.parent.mkdir(parents=True, exist_ok=True)
     configuration = container_configuration(scenario, fmu_paths, name=out_file.stem)
-    with tempfile.TemporaryDirectory(prefix="passive_arm_container_") as scratch:
+    with tempfile.TemporaryDirectory(prefix="passive_arm_container_") as scratch, \
+            whole_file(out_file) as partial:
         staging = Path(scratch) / "container"
         staging.mkdir()
         built = Path(scratch) / "Container.fmu"
         create_container_fmu(configuration, staging, built)
-        partial = out_file.with_name(f".{out_file.name}.partial")
         shutil.copyfile(built, partial)
-        partial.replace(out_file)
     return out_file
 
 

@@ -28,12 +28,15 @@ def _load(scenario_name, overrides, fmu_dir, warn):
     return scenario, build_all(fmu_dir)
 
 
-def export_ssp_command(scenario_name, overrides, fmu_dir, out: Path, warn=None) -> str:
-    """Write the scenario as an SSP archive at ``out``; a one-line summary."""
+def export_ssp_command(scenario_name, overrides, fmu_dir, out: Path | None, default_dir,
+                       warn=None) -> str:
+    """Write the scenario as an SSP archive at ``out`` (default
+    ``default_dir/<scenario name>.ssp``); a one-line summary."""
     from passive_arm.interop.ssp import SCENARIO_RESOURCE, export_ssp, libcosim_scenario
 
     scenario, fmu_paths = _load(scenario_name, overrides, fmu_dir, warn)
-    path = export_ssp(scenario, fmu_paths, out)
+    path = export_ssp(scenario, fmu_paths,
+                      out if out is not None else Path(default_dir) / f"{scenario.name}.ssp")
     events = libcosim_scenario(scenario.to_dict())
     detail = (f"; {len(events['events'])} event action(s) in {SCENARIO_RESOURCE}"
               if events else "")
@@ -41,15 +44,18 @@ def export_ssp_command(scenario_name, overrides, fmu_dir, out: Path, warn=None) 
             f"{len(scenario.connections)} connections{detail} -> {path}")
 
 
-def export_fmu_command(scenario_name, overrides, fmu_dir, out: Path, warn=None) -> str:
-    """Write the scenario's closed loop as one FMU at ``out``; a summary (one line, plus one
-    per event the host has to apply)."""
+def export_fmu_command(scenario_name, overrides, fmu_dir, out: Path | None, default_dir,
+                       warn=None) -> str:
+    """Write the scenario's closed loop as one FMU at ``out`` (default
+    ``default_dir/ClosedLoop.fmu``); a summary (one line, plus one per event the host has
+    to apply)."""
     from fmpy import read_model_description
 
     from passive_arm.interop.container import export_closed_loop_fmu
 
     scenario, fmu_paths = _load(scenario_name, overrides, fmu_dir, warn)
-    path = export_closed_loop_fmu(scenario, fmu_paths, out)
+    path = export_closed_loop_fmu(
+        scenario, fmu_paths, out if out is not None else Path(default_dir) / "ClosedLoop.fmu")
     free = [v.name for v in read_model_description(str(path)).modelVariables
             if v.causality == "input"]
     lines = [f"{scenario.name}: closed loop of {', '.join(scenario.components)} -> {path}; "

@@ -36,6 +36,8 @@ from xml.etree import ElementTree as ET
 import numpy as np
 from fmpy import read_model_description
 
+from passive_arm.engine.results import whole_file
+
 NAMESPACES = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -248,9 +250,8 @@ def export_ssp(scenario, fmu_paths: dict[str, Path], out_file: Path) -> Path:
     sources = {c: f"resources/{p.name}" for c, p in fmus.items()}
     document = system_structure(resolved, fmus, sources)
     out_file = Path(out_file)
-    out_file.parent.mkdir(parents=True, exist_ok=True)
-    partial = out_file.with_name(f".{out_file.name}.partial")
-    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
+    with whole_file(out_file) as partial, \
+            zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.writestr(SSD_NAME, ET.tostring(document.getroot(), encoding="UTF-8",
                                                xml_declaration=True))
         for path in sorted(set(fmus.values())):
@@ -258,7 +259,6 @@ def export_ssp(scenario, fmu_paths: dict[str, Path], out_file: Path) -> Path:
         events = libcosim_scenario(resolved)
         if events is not None:
             archive.writestr(SCENARIO_RESOURCE, json.dumps(events, indent=1))
-    partial.replace(out_file)
     return out_file
 
 

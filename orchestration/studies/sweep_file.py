@@ -204,9 +204,12 @@ def load_sweep(path_or_name: str | Path, max_runs: int | None = None) -> Sweep:
         raise SweepFileError(f"sweep file {str(path_or_name)!r} not found (shipped sweeps: "
                              f"{known})")
     try:
-        table = tomllib.loads(path.read_text())
+        table = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise SweepFileError(f"{path}: TOML syntax error: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SweepFileError(f"{path}: not a TOML file (not UTF-8 text: byte "
+                             f"{exc.object[exc.start]:#04x} at offset {exc.start})") from None
     try:
         return sweep_from_table(table, name=path.stem, base_dir=path.parent,
                                 source=str(path.resolve()), max_runs=max_runs)

@@ -253,3 +253,15 @@ def test_event_overrides_address_the_events_in_file_order(fmu_dir, tmp_path):
                               ("events.x.time=1", "expected events.<i>.time")):
         with pytest.raises(ScenarioError, match=re.escape(message)):
             load_scenario(path, [override])
+
+
+def test_a_binary_file_and_a_connections_string_are_named(tmp_path):
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\x7fELF\x02\x01\x01\x00\xd0\xff garbage")
+    with pytest.raises(ScenarioError, match=r"binary.toml: not a TOML file \(not UTF-8"):
+        load_scenario(binary)
+    string = tmp_path / "string.toml"
+    string.write_text('extends = "paper_afsc"\nconnections = "a.x -> b.y"\n')
+    with pytest.raises(ScenarioError, match=r"string.toml: connections = 'a.x -> b.y' must "
+                                            r"be a list"):
+        load_scenario(string)

@@ -35,3 +35,20 @@ def test_export_ssp_and_fmu_from_the_command_line(tmp_path, capsys):
     inputs = {v.name: float(v.start) for v in md.modelVariables if v.causality == "input"}
     assert inputs["plant.payload_mass"] == 0.0
     assert "plant.tau1" not in inputs  # fed by the controller inside the container
+
+
+def test_exports_write_under_the_output_folder_and_refuse_a_folder_as_out(
+        fmu_dir, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["export-ssp", "paper_afsc", "--fmu-dir", str(fmu_dir)]) == 0
+    assert (tmp_path / "passive-arm-out" / "paper-afsc.ssp").is_file()
+    folder = tmp_path / "already_a_folder"
+    folder.mkdir()
+    capsys.readouterr()
+    for command in ("export-ssp", "export-fmu"):
+        assert main([command, "paper_afsc", "--out", str(folder), "--fmu-dir",
+                     str(fmu_dir)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert "is a folder" in err[-1] and len([e for e in err if "error" in e]) == 1
+        assert list(folder.iterdir()) == []
+    assert not list(tmp_path.glob("**/*.partial"))
