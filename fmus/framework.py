@@ -342,6 +342,7 @@ class CoreSlave(Fmi2Slave):
 
     def get_boolean(self, vrs):
         try:
+            self._check_known(vrs)
             return Fmi2Slave.get_boolean(self, vrs)
         except BaseException as error:
             raise self._fail("fmi2GetBoolean", error) from None
@@ -355,6 +356,7 @@ class CoreSlave(Fmi2Slave):
 
     def get_string(self, vrs):
         try:
+            self._check_known(vrs)
             return Fmi2Slave.get_string(self, vrs)
         except BaseException as error:
             raise self._fail("fmi2GetString", error) from None
@@ -370,14 +372,18 @@ class CoreSlave(Fmi2Slave):
         name = self._declared.get(vr)
         return name if name is not None else f"value reference {vr!r}"
 
+    def _check_known(self, vrs):
+        for vr in vrs:
+            if vr not in self.vars:
+                raise KeyError(f"{self.modelName}: no variable has value reference {vr!r}")
+
     def _check_settable(self, vrs):
         """Raise naming the first reference that is unknown, or a fixed parameter once
         initialisation is over (FMI 2.0 allows setting it only before), or anything after
         terminate."""
+        self._check_known(vrs)
         state = self._state
         for vr in vrs:
-            if vr not in self.vars:
-                raise KeyError(f"{self.modelName}: no variable has value reference {vr!r}")
             if state is TERMINATED or state is FAILED:
                 raise RuntimeError(f"{self.modelName}: {self._name_of(vr)} cannot be set "
                                    f"after {state}")
@@ -393,6 +399,7 @@ class CoreSlave(Fmi2Slave):
         return None if None in names else names
 
     def _checked_read(self, cache, get, vrs):
+        self._check_known(vrs)
         values = get(self, vrs)
         names = self._declared_names(vrs)
         if names is not None:

@@ -113,3 +113,50 @@ def test_every_subcommand_is_in_the_parser_and_nothing_imports_the_cli():
 
     assert set(choices(build_parser())) == {"build", "run", "list", "paper", "actuators",
                                             "sweep", "export-ssp", "export-fmu", "bench"}
+
+
+def test_a_failure_between_recorded_samples_gives_its_own_time(in_tmp, toy_scenario, capsys):
+    assert main(["run", str(toy_scenario), "--set", "faulty.fail_time=0.15",
+                 "--set", "experiment.record_interval=0.1", "--out", "sparse"]) == 1
+    err = capsys.readouterr().err
+    assert "FAILED at t = 0.15 s" in err
+    record = json.loads((in_tmp / "sparse" / "run.json").read_text())
+    assert record["failed_at_s"] == pytest.approx(0.15)
+    time, _ = read_results_csv(in_tmp / "sparse" / "results.csv")
+    assert time[-1] == pytest.approx(0.1)
+
+
+def test_warnings_are_counted_in_run_json_and_the_summary(in_tmp, toy_scenario, capsys,
+                                                          monkeypatch):
+    from passive_arm.engine import coupling
+
+    def warned_by_plant(plans, t, step=coupling.SCHEMES["gauss-seidel"]):
+        step(plans, t)
+        next(p for p in plans if p.name == "plant").warnings[0] += 1
+
+    monkeypatch.setitem(coupling.SCHEMES, "gauss-seidel", warned_by_plant)
+    assert main(["run", str(toy_scenario), "--out", "warned"]) == 0
+    assert "; 20 fmi2Warning from plant;" in capsys.readouterr().out
+    record = json.loads((in_tmp / "warned" / "run.json").read_text())
+    assert record["fmi_warnings"] == {"plant": 20}
+
+
+@pytest.mark.parametrize("value, message", [
+    ("4294967297", "disturbance_seed = 4294967297 does not fit an FMI Integer"),
+    ("99999999999999999999", "disturbance_seed = 99999999999999999999 does not fit"),
+    ("-1", "disturbance_seed = -1 is outside the range of disturbance_seed: >= 0"),
+    ("3.5", "disturbance_seed = 3.5: disturbance_seed is an Integer variable"),
+])
+def test_integers_are_checked_before_anything_runs(in_tmp, capsys, value, message):
+    assert main(["run", "paper_afsc", "--set", f"plant.disturbance_seed={value}"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+    # The FMUs were built (their ranges are in their model descriptions); nothing ran.
+    assert [p.name for p in (in_tmp / "passive-arm-out").iterdir()] == ["fmus"]
+
+
+def test_an_integral_real_is_the_integer(in_tmp, capsys):
+    assert main(["run", "paper_afsc", "--set", "plant.disturbance_seed=3.0", "--quiet",
+                 "--set", "experiment.stop_time=12.05", "--out", "seeded"]) == 0
+    record = json.loads((in_tmp / "seeded" / "run.json").read_text())
+    assert record["status"] == "ok"

@@ -7,6 +7,8 @@ pythonfmu FMU (the same wrapper, none of our framework) and shown gone with ours
 - At exit the wrapper writes into freed heap memory (tested with the native host, which
   aborts every time without the workaround: tests/interop/test_native.py).
 - A SlidingController stepped with a NaN measurement (``nan-measurement``).
+- Random FMI call sequences (``fuzz``) with NaN, infinities and unknown references: the
+  session-start FMUs died in 20 of 20 seeded runs; ours must survive every seed.
 
 Each case runs :data:`RUNS` times in fresh processes; a run that does not end with exit
 status 0 (a death by a signal, an abort, or the host's interpreter left broken: "returned a
@@ -69,10 +71,12 @@ def bare_fmu(tmp_path_factory):
         sys.modules.pop(script.stem, None)
 
 
-def crashes(args, runs=RUNS) -> int:
-    """How many of ``runs`` driver processes (two at a time) did not end normally."""
-    def one(_):
-        return subprocess.run([sys.executable, str(DRIVER), *map(str, args)],
+def crashes(args, runs=RUNS, seeded=False) -> int:
+    """How many of ``runs`` driver processes (two at a time) did not end normally; with
+    ``seeded`` run ``i`` gets the seed ``i`` as its last argument."""
+    def one(i):
+        return subprocess.run([sys.executable, str(DRIVER), *map(str, args),
+                               *([str(i)] if seeded else [])],
                               capture_output=True, text=True, timeout=300).returncode
     with ThreadPoolExecutor(2) as pool:
         return sum(code != 0 for code in pool.map(one, range(runs)))
@@ -86,3 +90,12 @@ def test_failing_calls_crash_a_bare_pythonfmu_fmu_and_not_ours(bare_fmu, fmu_pat
 
 def test_a_nan_measurement_never_crashes_the_host(fmu_paths):
     assert crashes(["nan-measurement", fmu_paths["SlidingController"]]) == 0
+
+
+FUZZ_SEEDS = 6
+
+
+@pytest.mark.parametrize("name", ["PassiveArm", "SlidingController", "DCMotor",
+                                  "TorqueLoopActuator", "IdealActuator"])
+def test_random_fmi_call_sequences_never_kill_the_host(fmu_paths, name):
+    assert crashes(["fuzz", fmu_paths[name]], runs=FUZZ_SEEDS, seeded=True) == 0
