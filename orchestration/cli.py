@@ -348,6 +348,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as interruption:
         folder = getattr(interruption, "folder", None)
         where = f"; partial results in {folder}" if folder is not None else ""
+        if detail := getattr(interruption, "detail", None):
+            where += f" ({detail})"
         print(f"passive-arm {args.command}: interrupted{where}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:

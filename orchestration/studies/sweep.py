@@ -9,6 +9,7 @@ finished run to ``sweep.csv`` as runs complete, so an interrupted sweep loses no
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -17,7 +18,9 @@ import math
 import os
 import re
 import shutil
+import signal
 import sys
+import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -279,6 +282,7 @@ class ProgressLine:
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.start = time.perf_counter()
         self.every = 1 if self.tty else max(1, total // 20)
+        self.open = False
 
     def update(self, done: int, failed: int) -> None:
         if not self.enabled or (done % self.every and done != self.total):
@@ -292,9 +296,17 @@ class ProgressLine:
         text = (f"sweep {self.name}: {done}/{self.total} runs{resumed}, {failed} failed, "
                 f"{rate:.1f} runs/min, ETA {eta_text}")
         self.stream.write(f"\r{text}" if self.tty else f"{text}\n")
+        self.open = self.tty and done != self.total
         if self.tty and done == self.total:
             self.stream.write("\n")
         self.stream.flush()
+
+    def finish(self) -> None:
+        """End a line left open by an interruption."""
+        if self.open:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.open = False
 
 
 def _client(workers: int, scheduler: str | None, retries: int):
@@ -311,10 +323,27 @@ def _client(workers: int, scheduler: str | None, retries: int):
     # One task at a time per worker (no prefetch: runs are long) also keeps a crashing run
     # from taking queued innocent runs down with its worker.
     with dask.config.set({"distributed.scheduler.allowed-failures": retries,
-                          "distributed.scheduler.worker-saturation": 1.0}):
+                          "distributed.scheduler.worker-saturation": 1.0}), \
+            _children_ignore_ctrl_c():
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=":0")
     return Client(cluster), cluster
+
+
+@contextlib.contextmanager
+def _children_ignore_ctrl_c():
+    """Start processes that ignore SIGINT (an ignored signal stays ignored across exec and
+    Python then installs no KeyboardInterrupt handler): a terminal's Ctrl-C reaches the
+    whole process group, and the workers are to be shut down by the sweep, which writes
+    what they finished, not interrupted mid-task with a traceback each."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _failed_outcome(spec: RunSpec, error: str) -> dict:
@@ -477,48 +506,60 @@ def _run_sweep(sweep, out_dir, workers, scheduler, resume, progress, fmu_dir, ta
         failed += outcome["status"] != "ok"
         line.update(executed, failed)
 
-    with handle:
-        requests = []
-        for spec in pending:
-            try:
-                requests.append((spec, RunRequest(spec.run_id, _resolve(sweep, spec),
-                                                  sweep.metrics, sweep.keep,
-                                                  sweep.timeout_s)))
-            except ValueError as exc:  # a bad override value is this run's failure
-                write(spec, _failed_outcome(spec, f"{type(exc).__name__}: {exc}"))
-        if requests:
-            client, cluster = _client(workers, scheduler, sweep.retries)
-            try:
-                if scheduler is None:
-                    fmu_source = FmuFolder(path=str(fmu_dir.resolve()))
-                else:
-                    bundle = FmuBundle.from_dir(fmu_dir)
-                    client.register_plugin(bundle, name=bundle.name)
-                    fmu_source = FmuFolder(digest=bundle.digest)
+    try:
+        with handle:
+            requests = []
+            for spec in pending:
                 try:
-                    warm_up_s = max(client.run(warm_up, fmu_source).values())
-                except Exception as exc:  # noqa: BLE001 - the runs will report it
-                    warm_up_s = f"failed: {type(exc).__name__}: {exc}"
-                submitted = line.start = time.perf_counter()
-                futures = {client.submit(task, request, fmu_source, pure=False,
-                                         retries=sweep.retries): spec
-                           for spec, request in requests}
-                # Runs are written as they finish, whatever the order they were submitted in.
-                for future in as_completed(futures):
-                    spec = futures.pop(future)
+                    requests.append((spec, RunRequest(spec.run_id, _resolve(sweep, spec),
+                                                      sweep.metrics, sweep.keep,
+                                                      sweep.timeout_s)))
+                except ValueError as exc:  # a bad override value is this run's failure
+                    write(spec, _failed_outcome(spec, f"{type(exc).__name__}: {exc}"))
+            if requests:
+                client, cluster = _client(workers, scheduler, sweep.retries)
+                try:
+                    if scheduler is None:
+                        fmu_source = FmuFolder(path=str(fmu_dir.resolve()))
+                    else:
+                        bundle = FmuBundle.from_dir(fmu_dir)
+                        client.register_plugin(bundle, name=bundle.name)
+                        fmu_source = FmuFolder(digest=bundle.digest)
                     try:
-                        outcome = future.result()
-                    except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker
-                        outcome = _failed_outcome(spec, f"{type(exc).__name__}: {exc}")
-                    write(spec, outcome)
-                    future.release()
-                compute_s = time.perf_counter() - submitted
-                if scheduler is not None:
-                    client.unregister_worker_plugin(bundle.name)
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+                        warm_up_s = max(client.run(warm_up, fmu_source).values())
+                    except Exception as exc:  # noqa: BLE001 - the runs will report it
+                        warm_up_s = f"failed: {type(exc).__name__}: {exc}"
+                    submitted = line.start = time.perf_counter()
+                    futures = {client.submit(task, request, fmu_source, pure=False,
+                                             retries=sweep.retries): spec
+                               for spec, request in requests}
+                    # Runs are written as they finish, whatever the order they were submitted in.
+                    for future in as_completed(futures):
+                        spec = futures.pop(future)
+                        try:
+                            outcome = future.result()
+                        except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker
+                            outcome = _failed_outcome(spec, f"{type(exc).__name__}: {exc}")
+                        write(spec, outcome)
+                        future.release()
+                    compute_s = time.perf_counter() - submitted
+                    if scheduler is not None:
+                        client.unregister_worker_plugin(bundle.name)
+                finally:
+                    client.close()
+                    if cluster is not None:
+                        cluster.close()
+    except KeyboardInterrupt as interruption:
+        # Every finished run is already a row; what was running is lost, and --resume
+        # runs it again.
+        record.update({"status": "interrupted", "executed": executed,
+                       "resumed": len(runs) - len(pending)})
+        _write_json(json_path, record)
+        line.finish()
+        interruption.folder = out_dir
+        interruption.detail = (f"{len(runs) - len(pending) + executed} of {len(runs)} runs "
+                               "in sweep.csv; --resume finishes it")
+        raise
     ids = {spec.run_id for spec in runs}
     rows = list({row["run_id"]: row for row in read_rows(csv_path)
                  if row["run_id"] in ids}.values())

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import logging
 import os
 import tempfile
 import threading
@@ -181,6 +182,9 @@ def execute_run(request: RunRequest, fmu_source) -> dict:
     from passive_arm.engine.scenario import Scenario
     from passive_arm.studies.pipeline import METRICS, run_to_folder
 
+    # A sweep cancels the runs in flight when it is interrupted; the worker's warning for
+    # each cancelled task would only repeat that on the user's terminal.
+    logging.getLogger("distributed.worker.state_machine").setLevel(logging.ERROR)
     start = time.perf_counter()
     outcome = {"run_id": request.run_id, "status": "failed", "error": "", "metrics": {},
                "files": {}}

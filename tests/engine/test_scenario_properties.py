@@ -5,7 +5,6 @@ are checked against the FMUs with a ScenarioError too."""
 import json
 from pathlib import Path
 
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

@@ -129,15 +129,20 @@ def test_resume_after_truncation_completes_without_duplicates(laws_by_payload, s
     assert again.executed == 0 and len(read_rows(tmp_path / "sweep.csv")) == 4
 
 
-def test_killed_cli_sweep_resumes(tmp_path, scheduler, fmu_dir):
+SEEDS_SWEEP = (
+    # Runs long enough (1 s simulated) that the signal lands between the first rows and
+    # the last.
+    'scenario = "paper_afsc"\nset = ["experiment.stop_time=1", "events.0.time=0.5"]\n'
+    'metrics = ["windows.whole.rms_error"]\n'
+    '[grid]\n"controller.gamma" = [0.07, 0.5]\n'
+    '[repetitions]\ncount = 6\nparameter = "plant.disturbance_seed"\n')
+
+
+def _signalled_cli_sweep(tmp_path, fmu_dir, signum):
+    """A CLI sweep (embedded cluster, one worker to start quickly) sent ``signum`` on its
+    whole process group, as a terminal's Ctrl-C is, once two rows are written."""
     sweep_file = tmp_path / "seeds.toml"
-    # Runs long enough (1 s simulated) that the kill lands between the first rows and the
-    # last; the CLI's embedded cluster has a single worker to start quickly.
-    sweep_file.write_text(
-        'scenario = "paper_afsc"\nset = ["experiment.stop_time=1", "events.0.time=0.5"]\n'
-        'metrics = ["windows.whole.rms_error"]\n'
-        '[grid]\n"controller.gamma" = [0.07, 0.5]\n'
-        '[repetitions]\ncount = 6\nparameter = "plant.disturbance_seed"\n')
+    sweep_file.write_text(SEEDS_SWEEP)
     out = tmp_path / "out"
     process = subprocess.Popen(
         [sys.executable, "-m", "passive_arm.cli", "sweep", str(sweep_file), "--workers",
@@ -152,10 +157,18 @@ def test_killed_cli_sweep_resumes(tmp_path, scheduler, fmu_dir):
             time.sleep(0.02)
     finally:
         if process.poll() is None:
-            os.killpg(process.pid, signal.SIGKILL)  # the sweep and its cluster's workers
-        process.wait()
-    _, stderr = process.communicate()
-    assert process.returncode == -signal.SIGKILL, stderr.decode()[-2000:]
+            os.killpg(process.pid, signum)
+        try:
+            _, stderr = process.communicate(timeout=60)
+        finally:
+            if process.poll() is None:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+    return sweep_file, out, process.returncode, stderr.decode()
+
+
+def _resumes(sweep_file, out, scheduler, fmu_dir):
+    csv_path = out / "sweep.csv"
     before = read_rows(csv_path)
     assert 2 <= len(before) < 12
     summary = run_sweep(sweep_file, out, scheduler=scheduler, resume=True, fmu_dir=fmu_dir)
@@ -163,6 +176,24 @@ def test_killed_cli_sweep_resumes(tmp_path, scheduler, fmu_dir):
     assert summary.runs == len(after) == len({r["run_id"] for r in after}) == 12
     assert summary.executed == 12 - len(before) and summary.failed == 0
     assert after[:len(before)] == before
+
+
+def test_killed_cli_sweep_resumes(tmp_path, scheduler, fmu_dir):
+    sweep_file, out, code, stderr = _signalled_cli_sweep(tmp_path, fmu_dir, signal.SIGKILL)
+    assert code == -signal.SIGKILL, stderr[-2000:]
+    _resumes(sweep_file, out, scheduler, fmu_dir)
+
+
+def test_ctrl_c_stops_a_cli_sweep_in_one_line_and_it_resumes(tmp_path, scheduler, fmu_dir):
+    sweep_file, out, code, stderr = _signalled_cli_sweep(tmp_path, fmu_dir, signal.SIGINT)
+    assert code == 130, stderr[-2000:]
+    # No traceback from the workers: they ignore the terminal's Ctrl-C and are shut down.
+    assert "Traceback" not in stderr and "CancelledError" not in stderr
+    (line,) = [ln for ln in stderr.splitlines() if "interrupted" in ln]
+    assert line.startswith(f"passive-arm sweep: interrupted; partial results in {out}")
+    assert "--resume" in line
+    assert json.loads((out / "sweep.json").read_text())["status"] == "interrupted"
+    _resumes(sweep_file, out, scheduler, fmu_dir)
 
 
 def test_failing_runs_are_rows_and_the_rest_finish(tmp_path, scheduler, fmu_dir):
