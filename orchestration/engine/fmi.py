@@ -242,8 +242,10 @@ VENDOR_TOOL = "passive-arm"
 def _exclusive_minima(sha256: str, path: str) -> frozenset:
     with zipfile.ZipFile(path) as archive:
         root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    return frozenset(entry.get("variable") for tool in root.iter("Tool")
-                     if tool.get("name") == VENDOR_TOOL
+    # FMI 2.0: VendorAnnotations/Tool name=...; FMI 3.0: Annotations/Annotation type=...
+    return frozenset(entry.get("variable") for tool in root.iter()
+                     if (tool.tag, tool.get("name") or tool.get("type"))
+                     in (("Tool", VENDOR_TOOL), ("Annotation", VENDOR_TOOL))
                      for entry in tool.iter("ExclusiveMinimum"))
 
 

@@ -1,0 +1,211 @@
+/* SlidingController: the native twin of fmus/models/sliding_controller.py over the core
+ * controller/native/digital.{h,c}. As the Python's create_core, initialisation builds the
+ * controller and previews the first sample (outputs exact at initialisation, no state
+ * moved); every step samples the inputs at t and holds the outputs over the step. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model_variables.h"
+#include "digital.h"
+
+/* Python's repr() of a float (the shortest digits that read back, in its layout), so the
+ * messages name values as the Python FMU's do. */
+static const char *py_repr(double x, char text[40])
+{
+    char digits[32], mantissa[20];
+    int precision, exponent, n, decpt, i, k = 0;
+    if (isnan(x))
+        return strcpy(text, "nan");
+    if (isinf(x))
+        return strcpy(text, x > 0 ? "inf" : "-inf");
+    for (precision = 0; precision < 17; ++precision) {
+        snprintf(digits, sizeof digits, "%.*e", precision, x);
+        if (strtod(digits, NULL) == x)
+            break;
+    }
+    /* digits is [-]d[.ddd]e[+-]xx */
+    {
+        const char *p = digits;
+        if (*p == '-') {
+            text[k++] = '-';
+            ++p;
+        }
+        for (n = 0; *p != 'e'; ++p)
+            if (*p != '.')
+                mantissa[n++] = *p;
+        mantissa[n] = '\0';
+        exponent = atoi(p + 1);
+    }
+    while (n > 1 && mantissa[n - 1] == '0')
+        mantissa[--n] = '\0';
+    decpt = exponent + 1;
+    if (decpt <= -4 || decpt > 16) {
+        text[k++] = mantissa[0];
+        if (n > 1) {
+            text[k++] = '.';
+            for (i = 1; i < n; ++i)
+                text[k++] = mantissa[i];
+        }
+        /* |exponent| <= 324 */
+        text[k++] = 'e';
+        text[k++] = exponent < 0 ? '-' : '+';
+        exponent = abs(exponent);
+        if (exponent >= 100)
+            text[k++] = (char)('0' + exponent / 100);
+        text[k++] = (char)('0' + exponent / 10 % 10);
+        text[k++] = (char)('0' + exponent % 10);
+        text[k] = '\0';
+        return text;
+    }
+    if (decpt <= 0) {
+        text[k++] = '0';
+        text[k++] = '.';
+        for (i = 0; i < -decpt; ++i)
+            text[k++] = '0';
+        for (i = 0; i < n; ++i)
+            text[k++] = mantissa[i];
+    } else {
+        for (i = 0; i < decpt; ++i)
+            text[k++] = i < n ? mantissa[i] : '0';
+        text[k++] = '.';
+        if (decpt >= n)
+            text[k++] = '0';
+        for (i = decpt; i < n; ++i)
+            text[k++] = mantissa[i];
+    }
+    text[k] = '\0';
+    return text;
+}
+
+static void parameters_of(const ModelValues *v, SlidingControllerParameters *p)
+{
+    p->law = v->law;
+    p->mode = v->mode;
+    p->lambda_s = v->lambda_s;
+    p->tau_max = v->tau_max;
+    p->K = v->K;
+    p->phi = v->phi;
+    p->gamma = v->gamma;
+    p->k_robust = v->k_robust;
+    p->theta0[0] = v->theta0_1;
+    p->theta0[1] = v->theta0_2;
+    p->theta0[2] = v->theta0_3;
+    p->theta0[3] = v->theta0_4;
+    p->theta0[4] = v->theta0_5;
+    p->mf_center[0] = v->mf_center_1;
+    p->mf_center[1] = v->mf_center_2;
+    p->mf_center[2] = v->mf_center_3;
+    p->mf_center[3] = v->mf_center_4;
+    p->mf_center[4] = v->mf_center_5;
+    p->mf_width[0] = v->mf_width_1;
+    p->mf_width[1] = v->mf_width_2;
+    p->mf_width[2] = v->mf_width_3;
+    p->mf_width[3] = v->mf_width_4;
+    p->mf_width[4] = v->mf_width_5;
+    p->l1 = v->l1;
+    p->l2 = v->l2;
+    p->l3 = v->l3;
+    p->m1 = v->m1;
+    p->m2 = v->m2;
+    p->m3 = v->m3;
+    p->g = v->g;
+    p->inclination = v->inclination;
+    p->ref_amplitude = v->ref_amplitude;
+    p->ref_frequency = v->ref_frequency;
+    p->ref_offset = v->ref_offset;
+    p->target_q[0] = v->target_q1;
+    p->target_q[1] = v->target_q2;
+    p->target_q[2] = v->target_q3;
+    p->output_mode = v->output_mode;
+    p->motor_resistance = v->motor_resistance;
+    p->motor_inductance = v->motor_inductance;
+    p->motor_torque_constant = v->motor_torque_constant;
+    p->motor_back_emf_constant = v->motor_back_emf_constant;
+    p->motor_gear_ratio = v->motor_gear_ratio;
+    p->motor_gear_efficiency = v->motor_gear_efficiency;
+    p->motor_voltage_max = v->motor_voltage_max;
+    p->motor_current_max = v->motor_current_max;
+    p->current_loop_bandwidth = v->current_loop_bandwidth;
+}
+
+static void measurements_of(const ModelValues *v, double q[3], double qd[3])
+{
+    q[0] = v->q1;
+    q[1] = v->q2;
+    q[2] = v->q3;
+    qd[0] = v->qd1;
+    qd[1] = v->qd2;
+    qd[2] = v->qd3;
+}
+
+/* update_outputs */
+static void update_outputs(ModelValues *v, const ControllerOutput *out)
+{
+    v->tau1_cmd = out->tau1_cmd;
+    v->voltage_cmd = out->voltage_cmd;
+    v->brake2_cmd = out->brake2_cmd;
+    v->brake3_cmd = out->brake3_cmd;
+    v->S = out->S;
+    v->e = out->e;
+    v->q_ref = out->q_ref;
+    v->d_hat = out->d_hat;
+    v->theta_1 = out->theta[0];
+    v->theta_2 = out->theta[1];
+    v->theta_3 = out->theta[2];
+    v->theta_4 = out->theta[3];
+    v->theta_5 = out->theta[4];
+    v->singular = out->singular;
+}
+
+static int initialize(void *core, void *values, double start_time, ModelMessage *message)
+{
+    ModelValues *v = values;
+    SlidingController *c = core;
+    SlidingControllerParameters p;
+    double q[3], qd[3];
+    char a[40], b[40];
+    int bad;
+    parameters_of(v, &p);
+    switch (sliding_controller_init(c, &p, &bad)) {
+    case CONTROLLER_MF_ORDER:
+        return model_error(message, "mf_center_%d = %s must be greater than mf_center_%d = "
+                           "%s (sets ascend in S)", bad + 1, py_repr(p.mf_center[bad], a),
+                           bad, py_repr(p.mf_center[bad - 1], b));
+    case CONTROLLER_BACK_EMF:
+        return model_error(message, "back_emf_per_joint_speed = %s must be finite and >= 0",
+                           py_repr(c->stage.loop.back_emf_per_joint_speed, a));
+    default:
+        break;
+    }
+    measurements_of(v, q, qd);
+    sliding_controller_preview(c, start_time, q, qd);
+    update_outputs(v, &c->output);
+    return MODEL_OK;
+}
+
+static int do_step(void *core, void *values, double t, double dt, ModelMessage *message)
+{
+    ModelValues *v = values;
+    SlidingController *c = core;
+    double q[3], qd[3];
+    char a[40], b[40];
+    measurements_of(v, q, qd);
+    switch (sliding_controller_step(c, t, dt, q, qd, v->current)) {
+    case CONTROLLER_NYQUIST:
+        return model_error(message, "bandwidth = %s rad/s must be below the Nyquist "
+                           "frequency pi / sample_time = %s rad/s",
+                           py_repr(c->refused, a), py_repr(3.141592653589793 / dt, b));
+    case CONTROLLER_CURRENT_REF:
+        return model_error(message, "current loop: current_ref = %s is not finite",
+                           py_repr(c->refused, a));
+    default:
+        break;
+    }
+    update_outputs(v, &c->output);
+    return MODEL_OK;
+}
+
+const ModelClass MODEL = {"SlidingController", sizeof(ModelValues), sizeof(SlidingController),
+                          MODEL_VARIABLES, MODEL_N_VARIABLES, initialize, do_step};
