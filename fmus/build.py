@@ -226,8 +226,9 @@ def build_fmu(model: ModelSource, out_dir: Path, tree: SourceTree | None = None)
 
 
 def build_all(out_dir: Path, force: bool = False, names: list[str] | None = None,
-              tree: SourceTree | None = None) -> dict[str, Path]:
-    """Build every model (or those named) whose sources changed since the last build.
+              tree: SourceTree | None = None, rebuilt: list | None = None) -> dict[str, Path]:
+    """Build every model (or those named) whose sources changed since the last build; the
+    identifiers rebuilt are appended to ``rebuilt``.
 
     Returns
     -------
@@ -255,5 +256,7 @@ def build_all(out_dir: Path, force: bool = False, names: list[str] | None = None
             partial = stamp_path.with_suffix(".partial")
             partial.write_text(json.dumps(stamps, indent=1, sort_keys=True))
             partial.replace(stamp_path)
+            if rebuilt is not None:
+                rebuilt.append(name)
         paths[name] = target
     return paths

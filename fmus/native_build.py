@@ -19,21 +19,22 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import json
 import math
 import os
 import re
 import shutil
 import subprocess
-import sys
 import tempfile
 import uuid
 import zipfile
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from .. import controller, plant
-from .build import ModelSource, discover_models
+from .build import STAMP_FILE, ModelSource, discover_models
 from .framework import INPUT, OUTPUT, PARAMETER, UNIT_DEFINITIONS, VENDOR_TOOL
 
 NATIVE_DIR = Path(__file__).parent / "native"
@@ -335,9 +336,10 @@ class NativeSources:
         return h.hexdigest()
 
 
-class NativeBuildError(RuntimeError):
+class NativeBuildError(OSError):
     """A native FMU could not be built (no compiler, a compile error): the message says
-    which and why."""
+    which and why. An OSError: what failed is the build environment, which the CLI reports
+    in one line like a missing file."""
 
 
 def compiler() -> str | None:
@@ -427,3 +429,72 @@ def build_native_fmu(model: ModelSource, out_dir: Path, fmi_version: str = "2.0"
                     archive.write(path, path.relative_to(stage).as_posix())
         partial.replace(target)
     return target
+
+
+# -- the build folder ----------------------------------------------------------------------
+
+def native_dir(fmu_dir: Path, fmi_version: str) -> Path:
+    """Where the native FMUs of ``fmi_version`` go in a build folder."""
+    return Path(fmu_dir) / f"native-fmi{fmi_version[0]}"
+
+
+@lru_cache(maxsize=None)
+def _compiler_identity(cc: str) -> str:
+    try:
+        result = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30)
+        first = result.stdout.splitlines()[0] if result.stdout else ""
+    except (OSError, subprocess.SubprocessError):
+        first = ""
+    return f"{cc} {first}"
+
+
+def native_source_hash(model: ModelSource, fmi_version: str, cc: str) -> str:
+    """SHA-256 over what a native FMU is made from: the model's Python declarations (the
+    Python FMU's source hash), the C files, the FMI version and the compiler. Reads and
+    hashes files only."""
+    from .build import source_hash
+
+    return NativeSources.of(model, fmi_version).digest(
+        source_hash(model), fmi_version, _compiler_identity(cc))
+
+
+def build_all_native(fmu_dir: Path, fmi_version: str = "2.0", force: bool = False,
+                     names: list[str] | None = None, rebuilt: list | None = None
+                     ) -> dict[str, Path]:
+    """Build every model's native FMU (or those named) whose sources changed, into
+    :func:`native_dir`; model identifier -> FMU path. The identifiers rebuilt are appended
+    to ``rebuilt``.
+
+    Raises
+    ------
+    NativeBuildError
+        No C compiler, a model without native glue, or a compile error.
+    """
+    cc = compiler()
+    if cc is None:
+        raise NativeBuildError("native FMUs need a C compiler: none found (set CC or "
+                               "install cc); the Python FMUs work without one")
+    out_dir = native_dir(fmu_dir, fmi_version)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stamp_path = out_dir / STAMP_FILE
+    stamps = json.loads(stamp_path.read_text()) if stamp_path.is_file() else {}
+    models = {m.model_identifier: m for m in discover_models()}
+    if names is not None:
+        unknown = sorted(set(names) - set(models))
+        if unknown:
+            raise ValueError(f"unknown FMU model(s) {unknown}; known: {sorted(models)}")
+        models = {n: models[n] for n in names}
+    paths = {}
+    for name, model in models.items():
+        target = out_dir / f"{name}.fmu"
+        digest = native_source_hash(model, fmi_version, cc)
+        if force or stamps.get(name) != digest or not target.is_file():
+            build_native_fmu(model, out_dir, fmi_version, cc=cc)
+            stamps[name] = digest
+            partial = stamp_path.with_suffix(".partial")
+            partial.write_text(json.dumps(stamps, indent=1, sort_keys=True))
+            partial.replace(stamp_path)
+            if rebuilt is not None:
+                rebuilt.append(name)
+        paths[name] = target
+    return paths

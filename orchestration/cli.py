@@ -70,9 +70,30 @@ def _add_study_arguments(parser, default_out: Path) -> None:
 
 def _build(args) -> int:
     from passive_arm.fmus.build import build_all
+    from passive_arm.fmus.native_build import (FMI_VERSIONS, NativeBuildError,
+                                               build_all_native, compiler)
 
-    for name, path in build_all(args.out, force=args.force).items():
-        print(f"{name}: {path}")
+    def report(what, paths, rebuilt):
+        for name, path in paths.items():
+            print(f"{name} ({what}): {path} ({'built' if name in rebuilt else 'up to date'})")
+
+    rebuilt = []
+    report("Python, FMI 2.0", build_all(args.out, force=args.force, rebuilt=rebuilt), rebuilt)
+    if args.python_only:
+        return 0
+    if compiler() is None:
+        print("native FMUs: skipped, no C compiler found (set CC or install cc); the Python "
+              "FMUs above work without one")
+        return 0
+    for version in FMI_VERSIONS:
+        rebuilt = []
+        try:
+            paths = build_all_native(args.out, version, force=args.force, rebuilt=rebuilt)
+        except NativeBuildError as exc:
+            print(f"passive-arm build: native FMI {version} FMUs failed: {exc}",
+                  file=sys.stderr)
+            return EXIT_FAILED_RUN
+        report(f"native, FMI {version}", paths, rebuilt)
     return 0
 
 
@@ -241,6 +262,8 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--out", type=Path, default=DEFAULT_FMU_DIR,
                        help=f"FMU folder (default {DEFAULT_FMU_DIR})")
     build.add_argument("--force", action="store_true", help="rebuild every FMU")
+    build.add_argument("--python-only", action="store_true",
+                       help="only the Python (pythonfmu) FMUs, not the native ones")
     build.set_defaults(func=_build)
 
     run = commands.add_parser("run", help="run one scenario; write results.csv, run.json, "

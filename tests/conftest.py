@@ -46,3 +46,14 @@ def temporary_files_in_the_session_folder(tmp_path_factory):
     else:
         os.environ["TMPDIR"] = saved[0]
     tempfile.tempdir = saved[1]
+
+
+@pytest.fixture(scope="session")
+def native_fmu_paths(fmu_dir) -> dict[str, dict[str, Path]]:
+    """FMI version -> model identifier -> native FMU of the session's build (skipped
+    without a C compiler)."""
+    from passive_arm.fmus.native_build import FMI_VERSIONS, build_all_native, compiler
+
+    if compiler() is None:
+        pytest.skip("no C compiler: the native FMUs cannot be built")
+    return {version: build_all_native(fmu_dir, version) for version in FMI_VERSIONS}

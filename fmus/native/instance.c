@@ -513,20 +513,27 @@ static void write_header(const Instance *instance, StateHeader *header)
 }
 
 /* NULL if `bytes` are a state of this model saved in initialization or step mode, else
- * why not. */
-static const char *foreign_state(const unsigned char *bytes, size_t size)
+ * why not (a static string, or `why` filled in). */
+static const char *foreign_state(const unsigned char *bytes, size_t size, char *why,
+                                 size_t why_size)
 {
     StateHeader header;
     StateHeader expected;
-    if (bytes == NULL || size != instance_state_size())
+    if (bytes == NULL || size < sizeof header)
         return "has the wrong size for a state of this model";
     memcpy(&header, bytes, sizeof header);
+    if (memcmp(header.magic, STATE_MAGIC, sizeof header.magic) != 0)
+        return "is not a state of this model";
     memset(&expected, 0, sizeof expected);
     strncpy(expected.identifier, MODEL.identifier, sizeof expected.identifier - 1);
-    if (memcmp(header.magic, STATE_MAGIC, sizeof header.magic) != 0
-        || memcmp(header.identifier, expected.identifier, sizeof header.identifier) != 0
-        || header.values_size != MODEL.values_size || header.core_size != MODEL.core_size)
-        return "is not a state of this model";
+    if (memcmp(header.identifier, expected.identifier, sizeof header.identifier) != 0) {
+        header.identifier[sizeof header.identifier - 1] = '\0';
+        snprintf(why, why_size, "is a state of %s, not of this model", header.identifier);
+        return why;
+    }
+    if (size != instance_state_size() || header.values_size != MODEL.values_size
+        || header.core_size != MODEL.core_size)
+        return "has the wrong size for a state of this model (another build?)";
     if (header.fmi_state != STATE_INITIALIZATION && header.fmi_state != STATE_STEP)
         return "was not saved in initialization or step mode";
     if (!isfinite(header.time) || !isfinite(header.start_time))
@@ -538,12 +545,13 @@ Status instance_get_state(Instance *instance, const char *call, void **state)
 {
     unsigned char *blob;
     StateHeader header;
+    char why[128];
     if (state == NULL)
         return instance_log(instance, STATUS_ERROR, call, "NULL state pointer");
     if (require(instance, call, IN(STATE_INITIALIZATION) | IN(STATE_STEP)) != STATUS_OK)
         return STATUS_ERROR;
     blob = *state;  /* FMI: a non-NULL *state is a state of ours to overwrite */
-    if (blob == NULL || foreign_state(blob, instance_state_size()) != NULL) {
+    if (blob == NULL || foreign_state(blob, instance_state_size(), why, sizeof why) != NULL) {
         blob = instance->allocate(1, instance_state_size());
         if (blob == NULL)
             return instance_log(instance, STATUS_ERROR, call, "out of memory");
@@ -559,7 +567,8 @@ Status instance_get_state(Instance *instance, const char *call, void **state)
 Status instance_set_state(Instance *instance, const char *call, const void *state)
 {
     const unsigned char *blob = state;
-    const char *why = foreign_state(blob, instance_state_size());
+    char text[128];
+    const char *why = foreign_state(blob, instance_state_size(), text, sizeof text);
     StateHeader header;
     if (why != NULL)
         return instance_log(instance, STATUS_ERROR, call, "the FMU state to restore %s", why);
@@ -584,7 +593,8 @@ Status instance_free_state(Instance *instance, const char *call, void **state)
 Status instance_serialize_state(Instance *instance, const char *call, const void *state,
                                 unsigned char bytes[], size_t size)
 {
-    const char *why = foreign_state(state, instance_state_size());
+    char text[128];
+    const char *why = foreign_state(state, instance_state_size(), text, sizeof text);
     if (why != NULL)
         return instance_log(instance, STATUS_ERROR, call, "the FMU state %s", why);
     if (bytes == NULL || size < instance_state_size())
@@ -598,7 +608,8 @@ Status instance_serialize_state(Instance *instance, const char *call, const void
 Status instance_deserialize_state(Instance *instance, const char *call,
                                   const unsigned char bytes[], size_t size, void **state)
 {
-    const char *why = foreign_state(bytes, size);
+    char text[128];
+    const char *why = foreign_state(bytes, size, text, sizeof text);
     unsigned char *blob;
     if (state == NULL)
         return instance_log(instance, STATUS_ERROR, call, "NULL state pointer");

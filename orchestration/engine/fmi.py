@@ -1,9 +1,10 @@
-"""Thin, explicit helpers over fmpy's FMI 2.0 co-simulation calls.
+"""Thin, explicit helpers over fmpy's FMI 2.0 and 3.0 co-simulation calls.
 
 An FMU file is hashed, unzipped and its model description read once per process (cached
 by path, size and modification time), so many runs in one process reuse them.
-:class:`FmuInstance` is one instantiated FMU with its logger and the raw ctypes FMI
-functions the master's loop calls directly.
+:class:`FmuInstance` is one instantiated FMI 2.0 FMU with its logger and the raw ctypes FMI
+functions the master's loop calls directly; :class:`Fmu3Instance` is an FMI 3.0 one behind
+the same interface (:func:`open_instance` picks).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from fmpy.fmi1 import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
                        fmi2CallbackLoggerTYPE)
+from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
 
 FMI2_STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
@@ -180,8 +182,13 @@ class FmuFileError(ValueError):
     FMU without its Python code. The message names the file and what is wrong."""
 
 
-def _platform_binary(identifier: str) -> str:
-    return f"binaries/{fmpy.platform}/{identifier}{fmpy.sharedLibraryExtension}"
+FMI_VERSIONS = ("2.0", "3.0")
+FMI3_TYPES = {"Float64": "Real", "Int32": "Integer"}
+
+
+def _platform_binary(identifier: str, fmi_version: str = "2.0") -> str:
+    folder = fmpy.platform if fmi_version == "2.0" else fmpy.platform_tuple
+    return f"binaries/{folder}/{identifier}{fmpy.sharedLibraryExtension}"
 
 
 @lru_cache(maxsize=None)
@@ -191,24 +198,31 @@ def _model_description(sha256: str, path: str):
     except (zipfile.BadZipFile, KeyError, SyntaxError, ValueError, OSError) as exc:
         raise FmuFileError(f"FMU {path} cannot be read: {exc}") from exc
     _check_runnable(description, path)
+    if description.fmiVersion == "3.0":
+        # The engine speaks FMI 2.0's type names; FMI 3.0's other types (Float32, UInt8,
+        # ...) stay as they are and the system check refuses them.
+        for variable in description.modelVariables:
+            variable.type = FMI3_TYPES.get(variable.type, variable.type)
     return description
 
 
 def _check_runnable(description, path: str) -> None:
     """Raise FmuFileError naming what keeps the FMU from running in this process (checked
     before it is loaded: loading some of these crashes the process)."""
-    if description.fmiVersion != "2.0":
+    if description.fmiVersion not in FMI_VERSIONS:
         raise FmuFileError(f"FMU {path} is FMI {description.fmiVersion}; this master runs "
-                           "FMI 2.0 co-simulation FMUs")
+                           f"FMI {' and '.join(FMI_VERSIONS)} co-simulation FMUs")
     if description.coSimulation is None:
         raise FmuFileError(f"FMU {path} has no co-simulation interface (model exchange "
                            "only)")
     if not description.guid:
-        raise FmuFileError(f"FMU {path} has no guid in its modelDescription.xml")
+        raise FmuFileError(f"FMU {path} has no "
+                           f"{'guid' if description.fmiVersion == '2.0' else 'instantiationToken'}"
+                           " in its modelDescription.xml")
     identifier = description.coSimulation.modelIdentifier
     with zipfile.ZipFile(path) as archive:
         names = set(archive.namelist())
-        binary = _platform_binary(identifier)
+        binary = _platform_binary(identifier, description.fmiVersion)
         if binary not in names:
             present = sorted(n for n in names if n.startswith("binaries/") and
                              not n.endswith("/"))
@@ -232,6 +246,17 @@ def _check_runnable(description, path: str) -> None:
 def model_description(path):
     """The FMU's model description (read once per file version and process)."""
     return _model_description(fmu_sha256(path), str(Path(path).resolve()))
+
+
+def fmu_summary(path) -> dict:
+    """What ran, for run.json: the file, its SHA-256, FMI version, model identifier and
+    the tool that generated it (pythonfmu for the Python FMUs, passive-arm's native build
+    for the C ones)."""
+    description = model_description(path)
+    return {"file": str(Path(path).resolve()), "sha256": fmu_sha256(path),
+            "fmi_version": description.fmiVersion,
+            "model_identifier": description.coSimulation.modelIdentifier,
+            "generation_tool": description.generationTool}
 
 
 VENDOR_TOOL = "passive-arm"
@@ -308,10 +333,30 @@ class FmuInstance:
         self.initialized = False
         self.fatal = False
 
+    fmi_version = "2.0"
+
     def instantiate(self) -> None:
         """``fmi2Instantiate`` with logging on."""
         self.slave.instantiate(loggingOn=True, callbacks=self.logger.callbacks)
         self.component = self.slave.component
+
+    def setup_experiment(self, start_time: float, stop_time: float) -> None:
+        self.slave.setupExperiment(None, start_time, stop_time)
+
+    def enter_initialization_mode(self) -> None:
+        self.slave.enterInitializationMode()
+
+    def exit_initialization_mode(self) -> None:
+        self.slave.exitInitializationMode()
+
+    def integer_reader(self, kind: str):
+        """A raw ``get(component, refs, n, address)`` of Integer (or Boolean) values into
+        int32 memory at a plain address."""
+        getter = self.slave.dll["fmi2GetInteger" if kind == "Integer" else "fmi2GetBoolean"]
+        getter.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t,
+                           ctypes.c_void_p]
+        getter.restype = ctypes.c_int
+        return getter
 
     def set_values(self, values: dict) -> None:
         """Set variables by name (Real, Integer or Boolean), converting the values."""
@@ -348,7 +393,115 @@ class FmuInstance:
             # and a pythonfmu library unloaded while Python still holds objects it created
             # (the traceback of an exception raised in the model, collected later) crashes
             # the process. The library stays loaded, once per FMU file, for the next run.
-            self.slave.fmi2FreeInstance(self.component)
+            self._free_instance(self.component)
         except Exception:  # noqa: BLE001
             pass
         self.component = None
+
+    def _free_instance(self, component) -> None:
+        self.slave.fmi2FreeInstance(component)
+
+
+# The raw FMI 2.0 signatures the master's loop calls (see coupling.py), and FMI 3.0's.
+_VALUES2 = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
+                            ctypes.c_void_p)
+_STEP2 = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
+                          ctypes.c_int)
+_VALUES3 = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
+                            ctypes.c_void_p, ctypes.c_size_t)
+_STEP3 = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
+                          ctypes.c_bool, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
+                          ctypes.c_void_p)
+
+
+def _raw(function, prototype):
+    return prototype(ctypes.cast(function, ctypes.c_void_p).value)
+
+
+class Fmu3Instance(FmuInstance):
+    """One instantiated FMI 3.0 co-simulation FMU behind :class:`FmuInstance`'s interface.
+
+    The master's loop calls FMI 2.0-shaped raw functions; here they are C-callable adapters
+    onto ``fmi3SetFloat64``, ``fmi3GetFloat64`` and ``fmi3DoStep`` (about a microsecond more
+    per call than a direct one).
+    """
+
+    fmi_version = "3.0"
+
+    def __init__(self, path, name: str):
+        self.path = Path(path).resolve()
+        self.name = name
+        self.sha256 = fmu_sha256(self.path)
+        self.description = _model_description(self.sha256, str(self.path))
+        self.variables = {v.name: v for v in self.description.modelVariables}
+        unzipped = _extracted(self.sha256, str(self.path))
+        self.logger = FmuLogger()
+        self.slave = FMU3Slave(guid=self.description.guid, unzipDirectory=unzipped,
+                               modelIdentifier=self.description.coSimulation.modelIdentifier,
+                               instanceName=name)
+        functions = self.slave._functions
+        set64 = _raw(functions["fmi3SetFloat64"], _VALUES3)
+        get64 = _raw(functions["fmi3GetFloat64"], _VALUES3)
+        step3 = _raw(functions["fmi3DoStep"], _STEP3)
+        flags = (ctypes.c_bool * 3)()
+        last = ctypes.c_double()
+        flag_addresses = [ctypes.addressof(flags) + i for i in range(3)]
+        last_address = ctypes.addressof(last)
+        self._adapters = (
+            _VALUES2(lambda c, refs, n, values: set64(c, refs, n, values, n)),
+            _VALUES2(lambda c, refs, n, values: get64(c, refs, n, values, n)),
+            _STEP2(lambda c, t, dt, no_set: step3(c, t, dt, bool(no_set), *flag_addresses,
+                                                  last_address)),
+            flags, last)
+        self.set_real, self.get_real, self.do_step = self._adapters[:3]
+        self._start_stop = (0.0, None)
+        self.component = None
+        self.initialized = False
+        self.fatal = False
+
+    def instantiate(self) -> None:
+        """``fmi3InstantiateCoSimulation`` with logging on."""
+        logger, name = self.logger, self.name.encode()
+        self.slave.instantiate(loggingOn=True, logMessage=lambda _env, status, category,
+                               message: logger._log(None, name, status, category, message))
+        self.component = self.slave.component
+
+    def set_values(self, values: dict) -> None:
+        groups = {"Real": ([], []), "Integer": ([], [])}
+        for name, value in values.items():
+            variable = self.variables[name]
+            if variable.type not in groups:
+                raise ValueError(f"{name} is a {variable.type} variable; this master sets "
+                                 "Float64 and Int32 variables of FMI 3.0 FMUs")
+            refs, vals = groups[variable.type]
+            refs.append(variable.valueReference)
+            vals.append(int(value) if variable.type == "Integer" else value)
+        if groups["Real"][0]:
+            self.slave.setFloat64(*groups["Real"])
+        if groups["Integer"][0]:
+            self.slave.setInt32(*groups["Integer"])
+
+    def setup_experiment(self, start_time: float, stop_time: float) -> None:
+        self._start_stop = (start_time, stop_time)
+
+    def enter_initialization_mode(self) -> None:
+        start, stop = self._start_stop
+        self.slave.enterInitializationMode(startTime=start, stopTime=stop)
+
+    def integer_reader(self, kind: str):
+        if kind != "Integer":
+            raise ValueError(f"this master records Int32 signals of FMI 3.0 FMUs, not {kind}")
+        get32 = _raw(self.slave._functions["fmi3GetInt32"], _VALUES3)
+        reader = _VALUES2(lambda c, refs, n, values: get32(c, refs, n, values, n))
+        self._adapters += (reader,)
+        return reader
+
+    def _free_instance(self, component) -> None:
+        self.slave.fmi3FreeInstance(component)
+
+
+def open_instance(path, name: str) -> FmuInstance:
+    """An instance of the FMU at ``path`` for its FMI version (not yet instantiated)."""
+    if model_description(path).fmiVersion == "3.0":
+        return Fmu3Instance(path, name)
+    return FmuInstance(path, name)

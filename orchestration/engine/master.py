@@ -47,7 +47,8 @@ from fmpy.fmi1 import FMICallException
 
 from passive_arm.engine.coupling import SCHEMES, Layout, phases, read_outputs, set_inputs
 from passive_arm.engine.events import TimedEvents
-from passive_arm.engine.fmi import FMI2_FATAL, FmuFailure, FmuInstance, status_name, unit_of
+from passive_arm.engine.fmi import (FMI2_FATAL, FmuFailure, FmuInstance, fmu_summary,
+                                    open_instance, status_name, unit_of)
 from passive_arm.engine.observers import CallTimer, ProgressObserver, Recorder
 from passive_arm.engine.progress import ProgressBar
 from passive_arm.engine.results import RunResult
@@ -213,7 +214,7 @@ def _run(scenario, paths, variables, progress, profile, interruptions) -> RunRes
     k = 0
     try:
         for name in scenario.components:
-            instances[name] = FmuInstance(paths[name], name)
+            instances[name] = open_instance(paths[name], name)
             _call(instances[name], "fmi2Instantiate", instances[name].instantiate)
         layout = Layout(scenario, variables, instances)
         n_rows = n_steps // interval + 1 + (n_steps % interval != 0)
@@ -286,11 +287,12 @@ def _run(scenario, paths, variables, progress, profile, interruptions) -> RunRes
         units[name] = unit_of(variables[component][var_name])
     checksums = {Path(p).stem: instances[n].sha256 if n in instances else None
                  for n, p in paths.items()}
+    fmus = {name: fmu_summary(path) for name, path in paths.items()}
     warnings = {name: plan.warnings[0] for name, plan in plans.items() if plan.warnings[0]}
     return RunResult(time=time, signals=signals, units=units, status=status, error=error,
                      wall_time_s=wall, scenario=scenario.to_dict(),
                      fmu_checksums=checksums, steps_done=steps_done, timing=timing,
-                     failed_at=failed_at, warnings=warnings)
+                     failed_at=failed_at, warnings=warnings, fmus=fmus)
 
 
 def _interruption_message(interruptions: list, t: float) -> str:
@@ -304,13 +306,12 @@ def _initialize(scenario: Scenario, instances: dict, plans: dict) -> None:
         values = {**component.parameters, **component.start}
         if values:
             _call(instance, "fmi2Set*", instance.set_values, values)
-        _call(instance, "fmi2SetupExperiment", instance.slave.setupExperiment, None, 0.0,
+        _call(instance, "fmi2SetupExperiment", instance.setup_experiment, 0.0,
               scenario.stop_time)
-        _call(instance, "fmi2EnterInitializationMode",
-              instance.slave.enterInitializationMode)
+        _call(instance, "fmi2EnterInitializationMode", instance.enter_initialization_mode)
     for name in scenario.order:
         instance = instances[name]
-        _call(instance, "fmi2ExitInitializationMode", instance.slave.exitInitializationMode)
+        _call(instance, "fmi2ExitInitializationMode", instance.exit_initialization_mode)
         instance.initialized = True
     for name in scenario.order:
         read_outputs(plans[name], 0.0)

@@ -16,7 +16,6 @@ chunk of steps (the steps between two events or progress reports).
 
 from __future__ import annotations
 
-import ctypes
 import math
 import time as wall_clock
 
@@ -136,13 +135,9 @@ class Recorder:
         store = np.zeros((n_rows, len(self.layout.discrete_signals)), dtype=np.int32)
         for (component, kind), entries in groups.items():
             instance = self.layout.instances[component]
-            # A private copy of the function taking a plain address, so each row's
-            # destination costs no ctypes pointer object (fmi2Boolean is an int too).
-            getter = instance.slave.dll["fmi2GetInteger" if kind == "Integer"
-                                        else "fmi2GetBoolean"]
-            getter.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint),
-                               ctypes.c_size_t, ctypes.c_void_p]
-            getter.restype = ctypes.c_int
+            # A raw getter taking a plain address, so each row's destination costs no
+            # ctypes pointer object (fmi2Boolean is an int too).
+            getter = instance.integer_reader(kind)
             first = len(columns)
             for signal, _ in entries:
                 columns[signal] = len(columns)

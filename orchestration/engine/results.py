@@ -58,6 +58,9 @@ class RunResult:
         with decimated recording).
     warnings : dict
         Component -> number of FMI calls that returned fmi2Warning (none: empty).
+    fmus : dict
+        Component -> what ran (:func:`passive_arm.engine.fmi.fmu_summary`: file, SHA-256,
+        FMI version, model identifier, generation tool).
     """
 
     time: np.ndarray
@@ -72,6 +75,7 @@ class RunResult:
     timing: dict | None = field(default=None)
     failed_at: float | None = None
     warnings: dict = field(default_factory=dict)
+    fmus: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -157,7 +161,8 @@ def run_record(result: RunResult) -> dict:
               "wall_time_s": result.wall_time_s, "steps_done": result.steps_done,
               "samples": int(len(result.time)), "end_time_s": end,
               "scenario": result.scenario, "units": result.units,
-              "fmu_checksums": result.fmu_checksums, "packages": package_versions(),
+              "fmu_checksums": result.fmu_checksums, "fmus": result.fmus,
+              "packages": package_versions(),
               "platform": f"{platform.system()} {platform.machine()}",
               "command": " ".join(sys.argv)}
     if result.status != "ok":

@@ -28,7 +28,12 @@ SCHEMES = ("gauss-seidel", "jacobi")
 # Relative tolerance for "a multiple of the step" (24 / 1e-3 is 23999.999999999996).
 MULTIPLE_RTOL = 1e-9
 
-TOP_KEYS = ("extends", "actuator", "experiment", "components", "connections", "events")
+TOP_KEYS = ("extends", "actuator", "implementation", "fmi_version", "experiment",
+            "components", "connections", "events")
+IMPLEMENTATIONS = ("python", "native")
+"""Which build of this repository's models a model identifier names: the pythonfmu FMUs
+(FMI 2.0) or the native C ones (FMI 2.0 or 3.0)."""
+FMI_VERSIONS = ("2.0", "3.0")
 EXPERIMENT_KEYS = ("name", "description", "stop_time", "step", "scheme", "order",
                    "record_interval", "record", "max_record_mb")
 DEFAULT_MAX_RECORD_MB = 2048.0
@@ -106,6 +111,10 @@ class Scenario:
         Sorted by time.
     actuator : str or None
         The actuator fragment that was merged.
+    implementation : {"python", "native"}
+        The build of this repository's models that model identifiers name.
+    fmi_version : {"2.0", "3.0"}
+        The FMI version of those FMUs (3.0: native only).
     source : str or None
         The file the scenario was read from.
     """
@@ -124,6 +133,8 @@ class Scenario:
     actuator: str | None = None
     source: str | None = None
     max_record_mb: float = DEFAULT_MAX_RECORD_MB
+    implementation: str = "python"
+    fmi_version: str = "2.0"
 
     @property
     def n_steps(self) -> int:
@@ -154,6 +165,8 @@ class Scenario:
                 "events": [{"time": e.time, "set": dict(e.values)} for e in self.events]}
         if self.actuator is not None:
             data["actuator"] = self.actuator
+        data["implementation"] = self.implementation
+        data["fmi_version"] = self.fmi_version
         return data
 
     @classmethod
@@ -297,8 +310,8 @@ def parse_override(text) -> tuple[str, object]:
 def _apply_top_override(data: dict, key: str, value) -> bool:
     """Apply an ``actuator=``, ``experiment.*`` or ``events.*`` override; False if it is
     not one."""
-    if key == "actuator":
-        data["actuator"] = value
+    if key in ("actuator", "implementation", "fmi_version"):
+        data[key] = value
         return True
     head, _, rest = key.partition(".")
     if head == "events":
@@ -576,12 +589,32 @@ def _build(data: dict, where: str, source: str | None) -> Scenario:
         raise ScenarioError(f"{where}: experiment.name = {name!r} must be usable as a "
                             "folder name")
     actuator = data.get("actuator")
+    implementation, fmi_version = _implementation(data, where)
     return Scenario(name=name, description=description, stop_time=stop_time, step=step,
                     scheme=scheme, order=order, record_interval=record_interval,
                     max_record_mb=max_record_mb,
                     record=None if record is None else list(record),
                     components=components, connections=connections, events=events,
-                    actuator=actuator, source=source)
+                    actuator=actuator, source=source, implementation=implementation,
+                    fmi_version=fmi_version)
+
+
+def _implementation(data: dict, where: str) -> tuple[str, str]:
+    implementation = data.get("implementation", "python")
+    if implementation not in IMPLEMENTATIONS:
+        raise ScenarioError(f"{where}: implementation = {implementation!r} must be one of "
+                            f"{', '.join(IMPLEMENTATIONS)}")
+    version = data.get("fmi_version", "2.0")
+    # `--set fmi_version=3.0` arrives as the float 3.0.
+    if isinstance(version, (int, float)) and not isinstance(version, bool):
+        version = f"{float(version):.1f}"
+    if version not in FMI_VERSIONS:
+        raise ScenarioError(f"{where}: fmi_version = {data.get('fmi_version')!r} must be one "
+                            f"of {', '.join(FMI_VERSIONS)}")
+    if version == "3.0" and implementation != "native":
+        raise ScenarioError(f"{where}: fmi_version = 3.0 needs implementation = \"native\" "
+                            "(the Python FMUs are FMI 2.0)")
+    return implementation, version
 
 
 def _check_table_of_tables(table, where):

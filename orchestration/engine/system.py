@@ -15,15 +15,26 @@ SETTABLE = ("parameter", "input")
 VALUE_TYPES = ("Real", "Integer", "Boolean")
 
 
+def model_fmu_dir(scenario: Scenario, fmu_dir) -> Path:
+    """The folder where the scenario's model identifiers are looked up: the build folder
+    for the Python FMUs, its ``native-fmi2``/``native-fmi3`` for the native ones."""
+    if scenario.implementation == "native":
+        from passive_arm.fmus.native_build import native_dir
+
+        return native_dir(fmu_dir, scenario.fmi_version)
+    return Path(fmu_dir)
+
+
 def resolve_fmus(scenario: Scenario, fmu_dir, build: bool = True) -> dict[str, Path]:
     """Component name -> FMU file.
 
-    A component's ``fmu`` is a path to a ``.fmu`` or a model identifier looked up as
-    ``<fmu_dir>/<identifier>.fmu``. With ``build``, the identifiers that are models of
-    this repository are (re)built into ``fmu_dir`` first when missing or outdated
-    (``fmus.build.build_all``, fast when nothing changed).
+    A component's ``fmu`` is a path to a ``.fmu`` or a model identifier looked up in
+    :func:`model_fmu_dir` (the scenario's ``implementation`` and ``fmi_version``). With
+    ``build``, the identifiers that are models of this repository are (re)built there first
+    when missing or outdated (fast when nothing changed).
     """
     fmu_dir = Path(fmu_dir)
+    folder = model_fmu_dir(scenario, fmu_dir)
     identifiers = sorted({c.fmu for c in scenario.components.values()
                           if not c.fmu.endswith(".fmu")})
     if build and identifiers:
@@ -31,17 +42,21 @@ def resolve_fmus(scenario: Scenario, fmu_dir, build: bool = True) -> dict[str, P
 
         known = {m.model_identifier for m in discover_models()}
         wanted = [name for name in identifiers if name in known]
-        if wanted:
+        if wanted and scenario.implementation == "native":
+            from passive_arm.fmus.native_build import build_all_native
+
+            build_all_native(fmu_dir, scenario.fmi_version, names=wanted)
+        elif wanted:
             build_all(fmu_dir, names=wanted)
     paths = {}
     for name, component in scenario.components.items():
         path = (Path(component.fmu) if component.fmu.endswith(".fmu")
-                else fmu_dir / f"{component.fmu}.fmu")
+                else folder / f"{component.fmu}.fmu")
         if not path.is_file():
-            available = sorted(p.stem for p in fmu_dir.glob("*.fmu")) \
-                if fmu_dir.is_dir() else []
+            available = sorted(p.stem for p in folder.glob("*.fmu")) \
+                if folder.is_dir() else []
             raise ScenarioError(f"component {name}: FMU {component.fmu!r} not found "
-                                f"({path}); FMUs in {fmu_dir}: {available}")
+                                f"({path}); FMUs in {folder}: {available}")
         paths[name] = path
     return paths
 

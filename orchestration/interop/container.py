@@ -143,7 +143,11 @@ def container_configuration(scenario, fmu_paths: dict[str, Path],
         defaultExperiment=DefaultExperiment(startTime="0.0",
                                             stopTime=repr(float(experiment["stop_time"])),
                                             stepSize=repr(step)),
-        coSimulation=CoSimulation(modelIdentifier="container_fmu", needsExecutionTool=True,
+        # Python inside a component needs the host's interpreter; native ones need nothing.
+        coSimulation=CoSimulation(modelIdentifier="container_fmu",
+                                  needsExecutionTool=any(
+                                      md.coSimulation.needsExecutionTool
+                                      for md in descriptions.values()),
                                   canHandleVariableCommunicationStepSize=True,
                                   fixedInternalStepSize=step),
         unitDefinitions=[units[u] for u in sorted(units)],

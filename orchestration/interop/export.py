@@ -13,19 +13,22 @@ from pathlib import Path
 
 
 def _load(scenario_name, overrides, fmu_dir, warn):
+    """The scenario and its FMUs (model identifier -> path, of the scenario's
+    implementation and FMI version), built when stale and checked."""
     from passive_arm.engine.scenario import load_scenario
     from passive_arm.engine.system import check_against_fmus, resolve_fmus
-    from passive_arm.fmus.build import build_all
 
     scenario = load_scenario(scenario_name, overrides)
     # Every FMU the scenario names is read and checked (a corrupt one is named) before
     # anything is written.
-    check_against_fmus(scenario, resolve_fmus(scenario, fmu_dir))
+    paths = resolve_fmus(scenario, fmu_dir)
+    check_against_fmus(scenario, paths)
     if scenario.scheme != "jacobi" and warn is not None:
         warn(f"the scenario couples {scenario.scheme}; libcosim and the container FMU "
              "couple Jacobi-like (every component steps on the outputs of t_k); use --set "
              "experiment.scheme=jacobi to compare with `run`")
-    return scenario, build_all(fmu_dir)
+    return scenario, {scenario.components[name].fmu: path for name, path in paths.items()
+                      if not scenario.components[name].fmu.endswith(".fmu")}
 
 
 def export_ssp_command(scenario_name, overrides, fmu_dir, out: Path | None, default_dir,
@@ -35,6 +38,8 @@ def export_ssp_command(scenario_name, overrides, fmu_dir, out: Path | None, defa
     from passive_arm.interop.ssp import SCENARIO_RESOURCE, export_ssp, libcosim_scenario
 
     scenario, fmu_paths = _load(scenario_name, overrides, fmu_dir, warn)
+    if scenario.fmi_version == "3.0" and warn is not None:
+        warn("the SSP holds FMI 3.0 FMUs: libcosim loads FMI 2.0 only")
     path = export_ssp(scenario, fmu_paths,
                       out if out is not None else Path(default_dir) / f"{scenario.name}.ssp")
     events = libcosim_scenario(scenario.to_dict())
@@ -54,6 +59,9 @@ def export_fmu_command(scenario_name, overrides, fmu_dir, out: Path | None, defa
     from passive_arm.interop.container import export_closed_loop_fmu
 
     scenario, fmu_paths = _load(scenario_name, overrides, fmu_dir, warn)
+    if scenario.fmi_version != "2.0":
+        raise ValueError(f"fmi_version = {scenario.fmi_version}: fmpy's container FMU holds "
+                         "FMI 2.0 components; export with fmi_version = 2.0")
     path = export_closed_loop_fmu(
         scenario, fmu_paths, out if out is not None else Path(default_dir) / "ClosedLoop.fmu")
     free = [v.name for v in read_model_description(str(path)).modelVariables

@@ -351,6 +351,21 @@ def _failed_outcome(spec: RunSpec, error: str) -> dict:
             "wall_time_s": math.nan}
 
 
+def _build_native(fmu_dir: Path, scenarios) -> dict[str, Path]:
+    """Build the native FMUs the runs' scenarios use (workers only read FMUs); their
+    paths, keyed ``native-fmi2/PassiveArm`` and so on."""
+    from passive_arm.fmus.native_build import build_all_native, native_dir
+
+    paths = {}
+    versions = sorted({s.fmi_version for s in scenarios
+                       if not isinstance(s, ValueError) and s.implementation == "native"})
+    for version in versions:
+        folder = native_dir(fmu_dir, version).name
+        for name, path in build_all_native(fmu_dir, version).items():
+            paths[f"{folder}/{name}"] = path
+    return paths
+
+
 def _resolve(sweep: Sweep, spec: RunSpec):
     from passive_arm.engine.scenario import load_scenario
 
@@ -486,6 +501,13 @@ def _run_sweep(sweep, out_dir, workers, scheduler, resume, progress, fmu_dir, ta
     fmu_paths = build_all(fmu_dir)
     handle, writer, done = _open_results(csv_path, csv_columns(sweep), resume)
     pending = [spec for spec in runs if spec.run_id not in done]
+    resolved = {}
+    for spec in pending:
+        try:
+            resolved[spec.run_id] = _resolve(sweep, spec)
+        except ValueError as exc:  # a bad override value is this run's failure
+            resolved[spec.run_id] = exc
+    fmu_paths.update(_build_native(fmu_dir, resolved.values()))
     record = {"sweep": resolved_sweep(sweep), "runs": len(runs), "status": "running",
               "versions": _versions(), "workers": None if scheduler else workers,
               "scheduler": scheduler,

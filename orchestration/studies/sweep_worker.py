@@ -11,6 +11,7 @@ import ctypes
 import hashlib
 import logging
 import os
+import shutil
 import tempfile
 import threading
 import time
@@ -119,7 +120,10 @@ class FmuBundle(WorkerPlugin):
 
     @classmethod
     def from_dir(cls, fmu_dir: Path) -> "FmuBundle":
-        return cls({p.name: p.read_bytes() for p in Path(fmu_dir).glob("*.fmu")})
+        """Every FMU of a build folder, the native ones in their subfolders included."""
+        root = Path(fmu_dir)
+        return cls({p.relative_to(root).as_posix(): p.read_bytes()
+                    for p in root.rglob("*.fmu")})
 
     @staticmethod
     def folder(digest: str) -> Path:
@@ -133,14 +137,13 @@ class FmuBundle(WorkerPlugin):
         staging = Path(tempfile.mkdtemp(prefix=".passive-arm-fmus-",
                                         dir=tempfile.gettempdir()))
         for name, data in self.files.items():
+            (staging / name).parent.mkdir(parents=True, exist_ok=True)
             (staging / name).write_bytes(data)
         try:
             staging.rename(target)
         except OSError:
             # Another worker process on this host unpacked the same bundle first.
-            for p in staging.iterdir():
-                p.unlink()
-            staging.rmdir()
+            shutil.rmtree(staging, ignore_errors=True)
         return target
 
     def teardown(self, worker=None) -> None:
