@@ -448,22 +448,23 @@ def _compiler_identity(cc: str) -> str:
     return f"{cc} {first}"
 
 
-def native_source_hash(model: ModelSource, fmi_version: str, cc: str) -> str:
+def native_source_hash(model: ModelSource, fmi_version: str, cc: str,
+                       extra_cflags=()) -> str:
     """SHA-256 over what a native FMU is made from: the model's Python declarations (the
-    Python FMU's source hash), the C files, the FMI version and the compiler. Reads and
-    hashes files only."""
+    Python FMU's source hash), the C files, the FMI version, the compiler and its extra
+    flags. Reads and hashes files only."""
     from .build import source_hash
 
     return NativeSources.of(model, fmi_version).digest(
-        source_hash(model), fmi_version, _compiler_identity(cc))
+        source_hash(model), fmi_version, _compiler_identity(cc), " ".join(extra_cflags))
 
 
 def build_all_native(fmu_dir: Path, fmi_version: str = "2.0", force: bool = False,
-                     names: list[str] | None = None, rebuilt: list | None = None
-                     ) -> dict[str, Path]:
+                     names: list[str] | None = None, rebuilt: list | None = None,
+                     extra_cflags=()) -> dict[str, Path]:
     """Build every model's native FMU (or those named) whose sources changed, into
     :func:`native_dir`; model identifier -> FMU path. The identifiers rebuilt are appended
-    to ``rebuilt``.
+    to ``rebuilt``; ``extra_cflags`` go to the compiler (e.g. sanitizers).
 
     Raises
     ------
@@ -487,9 +488,9 @@ def build_all_native(fmu_dir: Path, fmi_version: str = "2.0", force: bool = Fals
     paths = {}
     for name, model in models.items():
         target = out_dir / f"{name}.fmu"
-        digest = native_source_hash(model, fmi_version, cc)
+        digest = native_source_hash(model, fmi_version, cc, extra_cflags)
         if force or stamps.get(name) != digest or not target.is_file():
-            build_native_fmu(model, out_dir, fmi_version, cc=cc)
+            build_native_fmu(model, out_dir, fmi_version, extra_cflags, cc=cc)
             stamps[name] = digest
             partial = stamp_path.with_suffix(".partial")
             partial.write_text(json.dumps(stamps, indent=1, sort_keys=True))

@@ -48,6 +48,11 @@ def temporary_files_in_the_session_folder(tmp_path_factory):
     tempfile.tempdir = saved[1]
 
 
+# Extra compiler flags of the session's native FMUs: tests/native/test_sanitizers.py runs the
+# native tests again in a process whose FMUs are built with the sanitizers.
+NATIVE_CFLAGS = tuple(os.environ.get("PASSIVE_ARM_NATIVE_CFLAGS", "").split())
+
+
 @pytest.fixture(scope="session")
 def native_fmu_paths(fmu_dir) -> dict[str, dict[str, Path]]:
     """FMI version -> model identifier -> native FMU of the session's build (skipped
@@ -56,4 +61,5 @@ def native_fmu_paths(fmu_dir) -> dict[str, dict[str, Path]]:
 
     if compiler() is None:
         pytest.skip("no C compiler: the native FMUs cannot be built")
-    return {version: build_all_native(fmu_dir, version) for version in FMI_VERSIONS}
+    return {version: build_all_native(fmu_dir, version, extra_cflags=NATIVE_CFLAGS)
+            for version in FMI_VERSIONS}

@@ -4,6 +4,7 @@ calls with an error naming the problem, and survive many instances in one proces
 
 import ctypes
 import math
+import os
 import subprocess
 import zipfile
 
@@ -23,6 +24,7 @@ VERSIONS = ("2.0", "3.0")
 # Relative, against the Python FMUs' reference results (the 1e-9 absolute floor is for
 # signals passing through zero).
 REFERENCE_RTOL, REFERENCE_ATOL = 1e-12, 1e-12
+SANITIZED = "-fsanitize" in os.environ.get("PASSIVE_ARM_NATIVE_CFLAGS", "")
 
 
 def _all(native_fmu_paths):
@@ -102,6 +104,8 @@ def test_the_binaries_need_no_python(native_fmu_paths, tmp_path):
         needed = {line.split()[-1] for line in subprocess.run(
             ["objdump", "-p", str(binary)], capture_output=True, text=True,
             check=True).stdout.splitlines() if line.strip().startswith("NEEDED")}
+        if SANITIZED:  # the sanitizer run's FMUs link the sanitizer runtimes
+            needed = {n for n in needed if not n.startswith(("libasan", "libubsan"))}
         assert needed <= {"libc.so.6", "libm.so.6"}, (version, name, needed)
 
 
