@@ -17,7 +17,7 @@ INITIAL_STATE = (
     P.finite("qd2_0", 0.0, "rad/s", "initial speed of joint 2"),
     P.finite("qd3_0", 0.0, "rad/s", "initial speed of joint 3"),
 )
-# numpy's PCG64 takes any seed >= 0; an FMI Integer holds up to 2^31 - 1.
+# The disturbance stream takes any seed in [0, 2^64); an FMI Integer holds up to 2^31 - 1.
 SEED = P.whole_number("disturbance_seed", 0, "seed of the random torque", 0, 2**31 - 1)
 
 
