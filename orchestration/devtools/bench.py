@@ -31,6 +31,14 @@ Cases
                     peak RSS must not grow beyond the size of the extra recorded samples.
     ``sweep_1``/``sweep_2``  the same small sweep (paper AFSC, disturbance seeds) with 1
                     and 2 Dask workers (``passive_arm.studies.sweep.run_sweep``): runs per minute.
+    ``*_native``    the same with the native (C) FMUs (``implementation=native``, FMI 2.0):
+                    ``paper_native``, ``profile_native`` (time inside the FMUs' calls vs the
+                    master's), ``libcosim_native`` (SSP loading and stepping apart),
+                    ``dc_motor_native``, ``paper_study_native`` (the whole ``passive-arm
+                    paper`` process) and a sweep of ``--native-sweep-runs`` runs with 2
+                    workers.
+
+A ``--quick`` bench runs everything short to check it works; it judges no target.
 
 Writes ``bench.json`` in ``--out`` and prints the table with the targets.
 """
@@ -57,6 +65,10 @@ TARGET_FLOOR_RATIO = 3.0
 TARGET_SWEEP_SPEEDUP = 1.7
 TARGET_PEAK_RSS_MB = 200.0
 TARGET_CLI_PROCESS_S = 2.5
+TARGET_NATIVE_PAPER_WALL_S = 0.16
+TARGET_NATIVE_SWEEP_RUNS_PER_MINUTE = 400.0
+TARGET_NATIVE_PAPER_STUDY_S = 10.0
+NATIVE = ("implementation=native",)
 # RSS growth of the long run over the short one allowed beyond its extra recorded samples.
 RSS_GROWTH_SLACK_MB = 10.0
 JSON_NAME = "bench.json"
@@ -64,7 +76,7 @@ JSON_NAME = "bench.json"
 # Simulated seconds of the warm-up run that loads everything before a timed run.
 WARM_UP_S = 0.05
 # Result keys that collect one value per round.
-PER_ROUND_KEYS = ("walls_s", "cpu_s", "timed_loop_s")
+PER_ROUND_KEYS = ("walls_s", "cpu_s", "timed_loop_s", "load_s")
 MEMORY_CASES = ("memory_short", "memory_long")
 # (case, what it runs) in the order they are measured and printed.
 CASE_DESCRIPTIONS = {
@@ -78,6 +90,11 @@ CASE_DESCRIPTIONS = {
     "cli": "whole CLI process: passive-arm run paper_afsc --quiet",
     "memory_short": "memory, short run, decimated recording",
     "memory_long": "memory, long run, decimated recording",
+    "paper_native": "paper scenario, master, native FMUs (FMI 2.0)",
+    "profile_native": "paper scenario, master timing mode, native FMUs",
+    "libcosim_native": "libcosim on the exported SSP, native FMUs",
+    "dc_motor_native": "paper scenario, master, actuator=dc_motor, native FMUs",
+    "paper_study_native": "whole `passive-arm paper` process, native FMUs",
 }
 
 
@@ -153,12 +170,12 @@ def case_master(fmu_dir, repeat, stop_time, overrides=()):
             "actuator": scenario.actuator, "status": result.status}
 
 
-def case_profile(fmu_dir, repeat, stop_time):
+def case_profile(fmu_dir, repeat, stop_time, overrides=()):
     """Normal runs (loop time) and timing-mode runs (time inside each FMU's calls)."""
     from passive_arm.engine.master import run
 
-    scenario = _paper((), stop_time)
-    run(_paper((), WARM_UP_S), fmu_dir, build=False)
+    scenario = _paper(overrides, stop_time)
+    run(_paper(overrides, WARM_UP_S), fmu_dir, build=False)
     loops, calls = [], {}
     for _ in range(repeat):
         timed = run(scenario, fmu_dir, build=False, profile=True)
@@ -259,31 +276,36 @@ def case_plain(fmu_dir, repeat, stop_time):
             "steps": scenario.n_steps, "max_abs_q3_difference_to_master_rad": worst}
 
 
-def case_libcosim(fmu_dir, repeat, stop_time):
+def case_libcosim(fmu_dir, repeat, stop_time, overrides=()):
+    """libcosim from the exported SSP: ``walls_s`` its stepping, ``load_s`` its loading of
+    the SSP and the FMUs (each run loads it anew)."""
     try:
         import libcosimpy  # noqa: F401
     except ImportError:
         return {"skipped": "libcosimpy is not installed"}
-    from passive_arm.fmus.build import build_all
     from passive_arm.interop.ssp import export_ssp, run_libcosim
     from passive_arm.engine.system import check_against_fmus, recorded_signals, resolve_fmus
 
-    scenario = _paper((), stop_time)
-    variables = check_against_fmus(scenario, resolve_fmus(scenario, fmu_dir, build=False))
+    scenario = _paper(overrides, stop_time)
+    paths = resolve_fmus(scenario, fmu_dir, build=False)
+    variables = check_against_fmus(scenario, paths)
     record = recorded_signals(scenario, variables)
+    identifiers = {scenario.components[n].fmu: p for n, p in paths.items()}
     with tempfile.TemporaryDirectory(prefix="passive_arm_bench_") as scratch:
-        ssp = export_ssp(scenario, build_all(fmu_dir), Path(scratch) / "paper.ssp")
+        ssp = export_ssp(scenario, identifiers, Path(scratch) / "paper.ssp")
         started = time.perf_counter()
         run_libcosim(ssp, WARM_UP_S, scenario.step, record)
         cold = time.perf_counter() - started
-        walls, cpus = [], []
+        walls, cpus, loads = [], [], []
         for _ in range(repeat):
-            started, cpu = time.perf_counter(), time.process_time()
-            run_libcosim(ssp, scenario.stop_time, scenario.step, record)
-            walls.append(time.perf_counter() - started)
+            timing, cpu = {}, time.process_time()
+            run_libcosim(ssp, scenario.stop_time, scenario.step, record, timing)
+            walls.append(timing["step_s"])
+            loads.append(timing["load_s"])
             cpus.append(time.process_time() - cpu)
-    return {"walls_s": walls, "cpu_s": cpus, "cold_start_s": cold, "simulated_s": scenario.stop_time,
-            "steps": scenario.n_steps, "recorded": len(record)}
+    return {"walls_s": walls, "load_s": loads, "cpu_s": cpus, "cold_start_s": cold,
+            "simulated_s": scenario.stop_time, "steps": scenario.n_steps,
+            "recorded": len(record)}
 
 
 def _no_physics(slave, current_time, step_size):
@@ -332,6 +354,27 @@ def case_cli(fmu_dir, repeat, stop_time):
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}
 
 
+def case_study(fmu_dir, repeat, stop_time, overrides=()):
+    """``passive-arm paper`` as a whole process (every controller run, the extras, the
+    figures and the report), after one untimed run."""
+    command = [sys.executable, "-m", "passive_arm", "paper", "--quiet",
+               "--fmu-dir", str(Path(fmu_dir).resolve()), *(f"--set={o}" for o in overrides)]
+    if stop_time is not None:
+        command += ["--stop-time", repr(stop_time)]
+    walls = []
+    with tempfile.TemporaryDirectory(prefix="passive_arm_bench_study_") as scratch:
+        for i in range(repeat + 1):
+            started = time.perf_counter()
+            done = subprocess.run([*command, "--out", str(Path(scratch) / "paper")],
+                                  capture_output=True, text=True, cwd=scratch)
+            if done.returncode != 0:
+                raise RuntimeError(f"passive-arm paper failed: {done.stderr.strip()[-500:]}")
+            if i:
+                walls.append(time.perf_counter() - started)
+    return {"walls_s": walls,
+            "peak_rss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0}
+
+
 def case_memory(fmu_dir, stop_time, record_interval):
     from passive_arm.engine.master import run
 
@@ -365,6 +408,16 @@ def _run_case(args) -> dict:
         out = case_cli(fmu_dir, repeat, stop)
     elif name in ("memory_short", "memory_long"):
         out = case_memory(fmu_dir, stop, args.record_interval)
+    elif name == "paper_native":
+        out = case_master(fmu_dir, repeat, stop, NATIVE)
+    elif name == "profile_native":
+        out = case_profile(fmu_dir, repeat, stop, NATIVE)
+    elif name == "libcosim_native":
+        out = case_libcosim(fmu_dir, repeat, stop, NATIVE)
+    elif name == "dc_motor_native":
+        out = case_master(fmu_dir, repeat, stop, [*NATIVE, "actuator=dc_motor"])
+    elif name == "paper_study_native":
+        out = case_study(fmu_dir, repeat, stop, NATIVE)
     else:
         raise ValueError(f"unknown bench case {name!r}; known: {sorted(CASE_DESCRIPTIONS)}")
     out.setdefault("peak_rss_mb", _peak_rss_mb())
@@ -388,16 +441,17 @@ def _case_in_subprocess(name, fmu_dir, repeat, stop_time, record_interval=None) 
 
 # -- sweep (runs in this process; the workers are Dask's) ----------------------------------
 
-def sweep_throughput(fmu_dir, out_dir, runs, stop_time, workers) -> dict:
+def sweep_throughput(fmu_dir, out_dir, runs, stop_time, workers, overrides=()) -> dict:
     from passive_arm.studies.sweep import run_sweep
     from passive_arm.studies.sweep_file import sweep_from_table
 
-    table = {"name": f"bench-sweep-{workers}w", "scenario": PAPER_SCENARIO,
+    label = f"{workers}w{'-native' if overrides else ''}"
+    table = {"name": f"bench-sweep-{label}", "scenario": PAPER_SCENARIO,
              "metrics": ["windows.whole.rms_error"],
-             "set": length_overrides(stop_time),
+             "set": [*length_overrides(stop_time), *overrides],
              "list": {"plant": {"disturbance_seed": list(range(1, runs + 1))}}}
     sweep = sweep_from_table(table)
-    folder = Path(out_dir) / f"sweep_{workers}w"
+    folder = Path(out_dir) / f"sweep_{label}"
     if (folder / "sweep.csv").exists():
         (folder / "sweep.csv").unlink()
     summary = run_sweep(sweep, folder, workers=workers, fmu_dir=fmu_dir)
@@ -421,8 +475,9 @@ def _median(case, key="walls_s"):
     return stats["median"] if stats else math.nan
 
 
-def summarise(cases: dict, sweeps: dict) -> dict:
-    """Derived numbers and the targets, from the raw case results."""
+def summarise(cases: dict, sweeps: dict, quick: bool = False) -> dict:
+    """Derived numbers and the targets, from the raw case results (a ``quick`` bench's
+    short runs judge no target)."""
     derived, targets = {}, []
     paper = cases.get("paper", {})
     paper_wall = _median(paper)
@@ -464,10 +519,30 @@ def summarise(cases: dict, sweeps: dict) -> dict:
                + RSS_GROWTH_SLACK_MB)
     derived["long_run_rss_growth_mb"] = growth
     derived["long_run_rss_growth_allowed_mb"] = allowed
+    native = cases.get("paper_native", {})
+    native_wall = _median(native)
+    derived["native_paper_wall_s"] = native_wall
+    derived["native_paper_real_time_factor"] = native.get("simulated_s", math.nan) / native_wall
+    derived["native_over_python"] = paper_wall / native_wall
+    native_profile = cases.get("profile_native", {})
+    if "fmu_calls_s" in native_profile:
+        per_fmu = {n: _stats(v)["median"] / native_profile["steps"] * 1e6
+                   for n, v in native_profile["fmu_calls_s"].items()}
+        derived["native_fmu_us_per_step"] = per_fmu
+        derived["native_master_us_per_step"] = (
+            native_wall / native_profile["steps"] * 1e6 - sum(per_fmu.values()))
+    native_libcosim = cases.get("libcosim_native", {})
+    derived["native_libcosim_step_s"] = _median(native_libcosim)
+    derived["native_libcosim_load_s"] = _median(native_libcosim, "load_s")
+    derived["libcosim_load_s"] = _median(cases.get("libcosim", {}), "load_s")
+    native_sweep = sweeps.get("2-native", {})
+    derived["native_sweep_runs_per_minute"] = native_sweep.get("runs_per_minute", math.nan)
+    derived["native_paper_study_s"] = _median(cases.get("paper_study_native", {}))
 
     def target(name, value, limit, met):
+        judged = math.isfinite(value) and not quick
         targets.append({"target": name, "value": value, "limit": limit,
-                        "met": bool(met) if math.isfinite(value) else None})
+                        "met": bool(met) if judged else None})
 
     target("paper wall <= 0.8 s (RTF >= 30)", paper_wall, TARGET_PAPER_WALL_S,
            paper_wall <= TARGET_PAPER_WALL_S)
@@ -484,6 +559,14 @@ def summarise(cases: dict, sweeps: dict) -> dict:
     target("paper peak RSS < 200 MB", rss, TARGET_PEAK_RSS_MB, rss < TARGET_PEAK_RSS_MB)
     target("long run RSS flat (growth <= extra record + 10 MB)", growth, allowed,
            growth <= allowed)
+    target("native paper wall <= 0.16 s (RTF >= 150)", native_wall,
+           TARGET_NATIVE_PAPER_WALL_S, native_wall <= TARGET_NATIVE_PAPER_WALL_S)
+    target("native sweep, 2 workers >= 400 runs/min",
+           derived["native_sweep_runs_per_minute"], TARGET_NATIVE_SWEEP_RUNS_PER_MINUTE,
+           derived["native_sweep_runs_per_minute"] >= TARGET_NATIVE_SWEEP_RUNS_PER_MINUTE)
+    target("native `passive-arm paper` process <= 10 s", derived["native_paper_study_s"],
+           TARGET_NATIVE_PAPER_STUDY_S,
+           derived["native_paper_study_s"] <= TARGET_NATIVE_PAPER_STUDY_S)
     return {"derived": derived, "targets": targets}
 
 
@@ -503,7 +586,7 @@ def format_table(report: dict) -> str:
         case = report["cases"].get(name)
         if case is None:
             continue
-        key = "timed_loop_s" if name == "profile" else "walls_s"
+        key = "timed_loop_s" if name.startswith("profile") else "walls_s"
         stats = _stats(case.get(key, []))
         if stats is None:
             lines.append(f"{description:58s} "
@@ -519,11 +602,13 @@ def format_table(report: dict) -> str:
                      f"{_fmt(_median(case, 'cpu_s')):>7s}")
         if "error" in case:
             lines.append(f"    (a round failed: {case['error']})")
-    for workers, sweep in report["sweeps"].items():
+    for key, sweep in report["sweeps"].items():
+        workers, _, kind = key.partition("-")
+        label = f"sweep, {workers} worker(s){', native FMUs' if kind else ''}, runs per minute"
         if "error" in sweep:
-            lines.append(f"sweep, {workers} worker(s): {sweep['error']}")
+            lines.append(f"{label}: {sweep['error']}")
         else:
-            lines.append(f"{'sweep, ' + workers + ' worker(s), runs per minute':58s} "
+            lines.append(f"{label:58s} "
                          f"{_fmt(sweep['runs_per_minute'], digits=4):>9s}   "
                          f"({sweep['runs']} runs of {sweep['simulated_s_per_run']:g} s, "
                          f"{sweep['failed']} failed)")
@@ -545,13 +630,25 @@ def format_table(report: dict) -> str:
                      f"({_fmt(derived['design_floor_s'], ' s')}), the floor of this design;"
                      f" real time x{TARGET_REAL_TIME_FACTOR:g} allows "
                      f"{_fmt(derived['target_us_per_step'])} us/step")
+    if "native_fmu_us_per_step" in derived:
+        fmus = ", ".join(f"{n} {_fmt(v)}" for n, v in derived["native_fmu_us_per_step"].items())
+        lines.append(f"native, per step (us): inside FMU calls {fmus}; master (normal run "
+                     f"minus those) {_fmt(derived['native_master_us_per_step'])}; native is "
+                     f"{_fmt(derived['native_over_python'])}x the Python FMUs' speed")
+    if math.isfinite(derived.get("native_libcosim_step_s", math.nan)):
+        lines.append(f"libcosim, native FMUs: stepping {_fmt(derived['native_libcosim_step_s'], ' s')}"
+                     f", loading the SSP {_fmt(derived['native_libcosim_load_s'], ' s')} "
+                     f"(Python FMUs: loading {_fmt(derived['libcosim_load_s'], ' s')})")
     plain = report["cases"].get("plain", {})
     if "max_abs_q3_difference_to_master_rad" in plain:
         lines.append(f"plain loop vs master: max |q3 difference| = "
                      f"{plain['max_abs_q3_difference_to_master_rad']:.3g} rad")
-    lines.append("targets:")
+    lines.append("targets:" + (" (not judged: --quick runs are short)"
+                               if report["settings"].get("quick") else ""))
     for t in report["targets"]:
-        verdict = {True: "met", False: "NOT MET", None: "not measured"}[t["met"]]
+        verdict = {True: "met", False: "NOT MET",
+                   None: "not judged" if report["settings"].get("quick")
+                   else "not measured"}[t["met"]]
         lines.append(f"  {t['target']:52s} {_fmt(t['value'], digits=4):>9s} "
                      f"(limit {_fmt(t['limit'], digits=4)})  {verdict}")
     return "\n".join(lines)
@@ -561,9 +658,11 @@ def sizes(quick: bool, long_run: float | None) -> dict:
     """Run lengths (simulated seconds) and counts of a full or ``--quick`` bench."""
     if quick:
         return {"stop_time": 0.2, "memory_short": 0.2, "memory_long": long_run or 1.0,
-                "record_interval": 0.1, "sweep_runs": 2, "sweep_stop_time": 0.2}
+                "record_interval": 0.1, "sweep_runs": 2, "sweep_stop_time": 0.2,
+                "native_sweep_runs": 4}
     return {"stop_time": None, "memory_short": 60.0, "memory_long": long_run or 3600.0,
-            "record_interval": 0.1, "sweep_runs": 8, "sweep_stop_time": None}
+            "record_interval": 0.1, "sweep_runs": 8, "sweep_stop_time": None,
+            "native_sweep_runs": 64}
 
 
 def merge_round(cases: dict, name: str, result: dict) -> None:
@@ -591,10 +690,14 @@ def bench(out_dir, fmu_dir, repeat=5, quick=False, long_run=None, sweep=True,
     """Run every case (or those named in ``cases``); write ``bench.json`` in ``out_dir``;
     return the report."""
     from passive_arm.fmus.build import build_all
+    from passive_arm.fmus.native_build import build_all_native, compiler
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     build_all(fmu_dir)
+    native = compiler() is not None
+    if native:
+        build_all_native(fmu_dir, "2.0")
     size = sizes(quick, long_run)
     stop = size["stop_time"]
     report = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
@@ -606,7 +709,8 @@ def bench(out_dir, fmu_dir, repeat=5, quick=False, long_run=None, sweep=True,
     unknown = sorted(set(cases or ()) - set(CASE_DESCRIPTIONS))
     if unknown:
         raise ValueError(f"unknown bench case(s) {unknown}; known: {list(CASE_DESCRIPTIONS)}")
-    chosen = [n for n in CASE_DESCRIPTIONS if cases is None or n in cases]
+    chosen = [n for n in CASE_DESCRIPTIONS if (cases is None or n in cases)
+              and (native or not n.endswith("_native"))]
     timed = [n for n in chosen if n not in MEMORY_CASES]
     for round_number in range(1, repeat + 1):
         log(f"bench: round {round_number}/{repeat}: {', '.join(timed)} ...")
@@ -626,8 +730,15 @@ def bench(out_dir, fmu_dir, repeat=5, quick=False, long_run=None, sweep=True,
                     fmu_dir, out_dir, size["sweep_runs"], sweep_stop, workers)
             except Exception as exc:  # noqa: BLE001 - reported, the rest still written
                 report["sweeps"][str(workers)] = {"error": f"{type(exc).__name__}: {exc}"}
+        if native:
+            log(f"bench: sweep of {size['native_sweep_runs']} runs, native FMUs, 2 workers ...")
+            try:
+                report["sweeps"]["2-native"] = sweep_throughput(
+                    fmu_dir, out_dir, size["native_sweep_runs"], sweep_stop, 2, NATIVE)
+            except Exception as exc:  # noqa: BLE001 - reported, the rest still written
+                report["sweeps"]["2-native"] = {"error": f"{type(exc).__name__}: {exc}"}
     report["machine"]["load_after"] = _load_average()
-    report.update(summarise(report["cases"], report["sweeps"]))
+    report.update(summarise(report["cases"], report["sweeps"], quick))
     partial = out_dir / f".{JSON_NAME}.partial"
     partial.write_text(json.dumps(report, indent=1, default=str))
     partial.replace(out_dir / JSON_NAME)

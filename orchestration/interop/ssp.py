@@ -30,6 +30,7 @@ import json
 import math
 import tempfile
 import zipfile
+from time import perf_counter
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
@@ -263,7 +264,7 @@ def export_ssp(scenario, fmu_paths: dict[str, Path], out_file: Path) -> Path:
 
 
 def run_libcosim(ssp_file: Path, stop_time: float, step: float,
-                 record: list[str]) -> dict[str, np.ndarray]:
+                 record: list[str], timing: dict | None = None) -> dict[str, np.ndarray]:
     """Run an SSP archive written by :func:`export_ssp` in libcosim.
 
     Parameters
@@ -274,6 +275,9 @@ def run_libcosim(ssp_file: Path, stop_time: float, step: float,
         Stop time and communication step, s; the step must equal the archive's base step.
     record : list of str
         ``"component.variable"`` names to record.
+    timing : dict, optional
+        Filled with ``load_s`` (reading the SSP, loading and instantiating the FMUs, the
+        observer and scenario set-up) and ``step_s`` (the co-simulation), wall seconds.
 
     Returns
     -------
@@ -292,6 +296,7 @@ def run_libcosim(ssp_file: Path, stop_time: float, step: float,
     steps = round(stop_time / step)
     if not math.isclose(steps * step, stop_time, rel_tol=1e-9):
         raise ValueError(f"stop_time = {stop_time!r} is not a multiple of step = {step!r}")
+    started = perf_counter()
     execution = CosimExecution.from_ssp_file(str(ssp_file))
     slaves = {info.name.decode(): info.index for info in execution.slave_infos()}
     references = {}
@@ -320,9 +325,13 @@ def run_libcosim(ssp_file: Path, stop_time: float, step: float,
                 if not execution.load_scenario(manager, scenario_path):
                     raise RuntimeError(f"libcosim could not load the scenario file of "
                                        f"{ssp_file}")
+        stepping = perf_counter()
         if not execution.step(steps):
             raise RuntimeError(f"libcosim failed before t = {stop_time} s: "
                                f"{execution.status()}")
+        if timing is not None:
+            timing["load_s"] = stepping - started
+            timing["step_s"] = perf_counter() - stepping
     samples = {}
     for name, (slave, reference, kind) in references.items():
         samples_of = (observer.time_series_real_samples if kind == CosimVariableType.REAL
