@@ -13,7 +13,9 @@ from passive_arm.cli import main
 TARGETS = {"paper wall <= 0.8 s (RTF >= 30)", "master / plain loop <= 3",
            "master / libcosim <= 1", "sweep 2 workers / 1 worker >= 1.7",
            "paper peak RSS < 200 MB", "long run RSS flat (growth <= extra record + 10 MB)",
-           "whole `passive-arm run` process <= 2.5 s"}
+           "whole `passive-arm run` process <= 2.5 s",
+           "native paper wall <= 0.16 s (RTF >= 150)", "native sweep, 2 workers >= 400 runs/min",
+           "native `passive-arm paper` process <= 10 s"}
 
 
 @pytest.mark.slow
@@ -44,10 +46,14 @@ def test_bench_quick_writes_bench_json(tmp_path, capsys):
     assert report["cases"]["route"]["status"] == "ok"
     assert derived["route_us_per_step"] > 0.0
     assert {t["target"] for t in report["targets"]} == TARGETS
-    verdicts = {t["target"]: t["met"] for t in report["targets"]}
-    assert verdicts["sweep 2 workers / 1 worker >= 1.7"] is None  # --no-sweep
+    # A --quick bench's short runs judge no target.
+    assert {t["met"] for t in report["targets"]} == {None}
+    native = report["cases"]["profile_native"]
+    assert set(native["fmu_calls_s"]) == {"plant", "controller"}
+    assert report["cases"]["libcosim_native"]["load_s"][0] > 0.0
     printed = capsys.readouterr().out
-    assert "targets:" in printed and "bench.json" in printed
+    assert "targets: (not judged: --quick runs are short)" in printed
+    assert "bench.json" in printed
 
 
 def test_summarise_derives_ratios_and_verdicts():
@@ -59,8 +65,13 @@ def test_summarise_derives_ratios_and_verdicts():
                          "fmu_calls_s": {"plant": [1.0], "controller": [0.5]}},
              "memory_short": {"peak_rss_mb": 100.0, "recorded_mb": 1.0},
              "memory_long": {"peak_rss_mb": 150.0, "recorded_mb": 2.0},
-             "cli": {"walls_s": [2.0, 3.0, 2.4]}}
-    sweeps = {"1": {"runs_per_minute": 10.0}, "2": {"runs_per_minute": 18.0}}
+             "cli": {"walls_s": [2.0, 3.0, 2.4]},
+             "paper_native": {"walls_s": [0.1, 0.2, 0.12], "steps": 1000, "simulated_s": 24.0},
+             "profile_native": {"steps": 1000, "timed_loop_s": [0.2],
+                                "fmu_calls_s": {"plant": [0.03], "controller": [0.02]}},
+             "paper_study_native": {"walls_s": [12.0]}}
+    sweeps = {"1": {"runs_per_minute": 10.0}, "2": {"runs_per_minute": 18.0},
+              "2-native": {"runs_per_minute": 500.0}}
     summary = summarise(cases, sweeps)
     derived = summary["derived"]
     assert derived["paper_wall_s"] == 2.0
@@ -79,4 +90,11 @@ def test_summarise_derives_ratios_and_verdicts():
                         "sweep 2 workers / 1 worker >= 1.7": True,
                         "paper peak RSS < 200 MB": True,
                         "long run RSS flat (growth <= extra record + 10 MB)": False,
-                        "whole `passive-arm run` process <= 2.5 s": True}
+                        "whole `passive-arm run` process <= 2.5 s": True,
+                        "native paper wall <= 0.16 s (RTF >= 150)": True,
+                        "native sweep, 2 workers >= 400 runs/min": True,
+                        "native `passive-arm paper` process <= 10 s": False}
+    assert derived["native_over_python"] == 2.0 / 0.12
+    assert math.isclose(derived["native_master_us_per_step"], 120.0 - 50.0)
+    quick = summarise(cases, sweeps, quick=True)
+    assert {t["met"] for t in quick["targets"]} == {None}
