@@ -13,8 +13,16 @@ output singleton centres. Sets are indexed in ascending order of S and named by
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
+
+
+def ordered_sum(values) -> float:
+    """Left-to-right sum, one rounding per addition, as the C twin adds: ``sum`` of floats
+    is compensated since Python 3.12, which would change the last bits."""
+    return functools.reduce(operator.add, values, 0.0)
+
 
 SET_LABELS = ("NL", "N", "Z", "P", "PL")
 """Names of the five sets, ascending in S: negative large, negative, zero, positive, positive
@@ -107,12 +115,12 @@ class FuzzySystem:
         for c, k in self._center_scale:
             u = (s - c) * k
             strengths.append(math.exp(-0.5 * u * u))
-        total = sum(strengths)
+        total = ordered_sum(strengths)
         if total < _TINY:
             exponents = [0.5 * ((s - c) * k) ** 2 for c, k in self._center_scale]
             smallest = min(exponents)
             strengths = [math.exp(smallest - x) for x in exponents]
-            total = sum(strengths)
+            total = ordered_sum(strengths)
         return [x / total for x in strengths]
 
     def output(self, theta, s):
@@ -129,4 +137,4 @@ class FuzzySystem:
         -------
         float
         """
-        return sum(map(operator.mul, theta, self.regressor(s)))
+        return ordered_sum(map(operator.mul, theta, self.regressor(s)))

@@ -33,7 +33,7 @@ import math
 import operator
 from typing import NamedTuple
 
-from .fuzzy import SET_LABELS, FuzzySystem
+from .fuzzy import SET_LABELS, FuzzySystem, ordered_sum
 from ..plant.parameters import Parameter, checked, indexed
 
 # The paper's initial output centres θ̂0 (section 5), in ascending order NL N Z P PL.
@@ -282,7 +282,7 @@ class AdaptiveFuzzySMC(SlidingLaw):
     def reaching_term(self, s):
         phi = self.fuzzy.regressor(s)
         self._phi = phi
-        d_hat = sum(map(operator.mul, self.theta, phi))
+        d_hat = ordered_sum(map(operator.mul, self.theta, phi))
         return d_hat + self.k_robust * sgn(s), d_hat
 
     def adapt(self, s, dt, deepens_saturation):

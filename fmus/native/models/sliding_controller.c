@@ -159,6 +159,49 @@ static void update_outputs(ModelValues *v, const ControllerOutput *out)
     v->singular = out->singular;
 }
 
+/* The message of a refused sample (SlidingController.step), as the Python's ValueError
+ * says it; where the Python raises another exception (its FMU then reports only
+ * "ZeroDivisionError: float division by zero" or "math domain error") the message names
+ * the values the C refused. */
+static int refusal(const SlidingController *c, const ModelValues *v, int code, double t,
+                   double dt, ModelMessage *message)
+{
+    char a[40], b[40], d[40];
+    switch (code) {
+    case CONTROLLER_NYQUIST:
+        return model_error(message, "bandwidth = %s rad/s must be below the Nyquist "
+                           "frequency pi / sample_time = %s rad/s", py_repr(c->refused, a),
+                           py_repr(3.141592653589793 / dt, b));
+    case CONTROLLER_CURRENT_REF:
+        return model_error(message, "current loop: current_ref = %s is not finite",
+                           py_repr(c->refused, a));
+    case CONTROLLER_REFERENCE_DOMAIN:
+        return model_error(message, "math domain error: sin(ref_frequency * t) with "
+                           "ref_frequency * t = %s (ref_frequency = %s, t = %s)",
+                           py_repr(c->refused, a), py_repr(v->ref_frequency, b),
+                           py_repr(t, d));
+    case CONTROLLER_NOMINAL_DOMAIN:
+        return model_error(message, "math domain error: the nominal model's cosines of q1 "
+                           "+ q2 + q3 with q1 = %s, q2 = %s, q3 = %s", py_repr(v->q1, a),
+                           py_repr(v->q2, b), py_repr(v->q3, d));
+    case CONTROLLER_ZERO_GAIN:
+        return model_error(message, "float division by zero: nominal model b_hat = %s for "
+                           "joint %d", py_repr(c->refused, a),
+                           c->mode == CONTROLLER_SUPERVISOR_MODE
+                               ? supervisor_controlled_joint(&c->supervisor) : c->mode);
+    case CONTROLLER_DESIGN_ZERO:
+        return model_error(message, "float division by zero: current loop design 1 - "
+                           "exp(-sample_time * motor_resistance / motor_inductance) = 0.0 "
+                           "at sample_time = %s", py_repr(c->refused, a));
+    case CONTROLLER_TORQUE_ZERO:
+        return model_error(message, "float division by zero: motor_gear_efficiency * "
+                           "motor_gear_ratio * motor_torque_constant = %s",
+                           py_repr(c->refused, a));
+    default:
+        return MODEL_OK;
+    }
+}
+
 static int initialize(void *core, void *values, double start_time, ModelMessage *message)
 {
     ModelValues *v = values;
@@ -166,7 +209,7 @@ static int initialize(void *core, void *values, double start_time, ModelMessage 
     SlidingControllerParameters p;
     double q[3], qd[3];
     char a[40], b[40];
-    int bad;
+    int bad, code;
     parameters_of(v, &p);
     switch (sliding_controller_init(c, &p, &bad)) {
     case CONTROLLER_MF_ORDER:
@@ -180,7 +223,10 @@ static int initialize(void *core, void *values, double start_time, ModelMessage 
         break;
     }
     measurements_of(v, q, qd);
-    sliding_controller_preview(c, start_time, q, qd);
+    /* Outputs exact at initialisation: the control of the first sample, no state moved. */
+    code = sliding_controller_preview(c, start_time, q, qd);
+    if (code != CONTROLLER_OK)
+        return refusal(c, v, code, start_time, 1.0, message);
     update_outputs(v, &c->output);
     return MODEL_OK;
 }
@@ -190,22 +236,15 @@ static int do_step(void *core, void *values, double t, double dt, ModelMessage *
     ModelValues *v = values;
     SlidingController *c = core;
     double q[3], qd[3];
-    char a[40], b[40];
+    int code;
     measurements_of(v, q, qd);
-    switch (sliding_controller_step(c, t, dt, q, qd, v->current)) {
-    case CONTROLLER_NYQUIST:
-        return model_error(message, "bandwidth = %s rad/s must be below the Nyquist "
-                           "frequency pi / sample_time = %s rad/s",
-                           py_repr(c->refused, a), py_repr(3.141592653589793 / dt, b));
-    case CONTROLLER_CURRENT_REF:
-        return model_error(message, "current loop: current_ref = %s is not finite",
-                           py_repr(c->refused, a));
-    default:
-        break;
-    }
+    code = sliding_controller_step(c, t, dt, q, qd, v->current);
+    if (code != CONTROLLER_OK)
+        return refusal(c, v, code, t, dt, message);
     update_outputs(v, &c->output);
     return MODEL_OK;
 }
 
-const ModelClass MODEL = {"SlidingController", sizeof(ModelValues), sizeof(SlidingController),
-                          MODEL_VARIABLES, MODEL_N_VARIABLES, initialize, do_step};
+const ModelClass MODEL = {"SlidingController", sizeof(ModelValues),
+                          sizeof(SlidingController), MODEL_VARIABLES, MODEL_N_VARIABLES,
+                          initialize, do_step};
