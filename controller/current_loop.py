@@ -295,12 +295,21 @@ class VoltageOutputStage:
                                           + loop.back_emf_per_joint_speed * omega))
 
     def get_state(self):
-        """The current loop's state (the design is recomputed from the parameters)."""
-        return self.loop.get_state()
+        """The current loop's state and the sample period its gains were designed for (the
+        gains are recomputed from it: a restored stage then continues exactly, even when
+        the next period differs from it in the last bits)."""
+        designed = self.design.sample_time if self.design is not None else None
+        return {**self.loop.get_state(), "design_sample_time": designed}
 
     def set_state(self, state):
         """Restore a state from :meth:`get_state`."""
         self.loop.set_state(state)
+        designed = state.get("design_sample_time")
+        if designed is None:
+            self.design = None
+        elif self.design is None or self.design.sample_time != designed:
+            self.design = self.design_for(designed)
+            self.loop.kp, self.loop.ki = self.design.kp, self.design.ki
 
 
 # The nominal motor constants the voltage output's current loop needs, in the order of

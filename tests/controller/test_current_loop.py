@@ -132,3 +132,17 @@ def test_output_stage_names_bad_motor_parameters():
         VoltageOutputStage(1.0, 1e-3, 0.06, 0.06, 100.0, 1.5, 48.0, 10.0, 100.0)
     with pytest.raises(ValueError, match="current_loop_bandwidth"):
         _stage(bandwidth=-1.0)
+
+
+def test_a_restored_stage_continues_exactly_when_the_period_jitters():
+    # Hosts pass t_{k+1} - t_k: the period varies in its last bits, within the redesign
+    # tolerance, so the running stage keeps its gains; a restored one must keep them too.
+    running = _stage()
+    for k in range(5):
+        running.step(1e-3, 0.5, 0.1 * k, 2.0)
+    state = running.get_state()
+    restored = _stage()
+    restored.set_state(state)
+    jittered = 1e-3 * (1 + 1e-12)
+    for k in range(50):
+        assert restored.step(jittered, 0.5, 0.2, 2.0) == running.step(jittered, 0.5, 0.2, 2.0)
