@@ -1,4 +1,5 @@
 #include "instance.h"
+#include "python_repr.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -170,13 +171,15 @@ static void range_text(const VariableInfo *v, char *text, size_t size)
             used += (size_t)snprintf(text + used, size - used, " %ld", (long)v->allowed[i]);
         return;
     }
+    char low[PYTHON_REPR_SIZE], high[PYTHON_REPR_SIZE];
+    python_repr(v->min, low);
+    python_repr(v->max, high);
     if (isfinite(v->min) && isfinite(v->max))
-        snprintf(text, size, "in %s%.17g, %.17g]", v->min_exclusive ? "(" : "[", v->min,
-                 v->max);
+        snprintf(text, size, "in %s%s, %s]", v->min_exclusive ? "(" : "[", low, high);
     else if (isfinite(v->min))
-        snprintf(text, size, "%s %.17g", v->min_exclusive ? ">" : ">=", v->min);
+        snprintf(text, size, "%s %s", v->min_exclusive ? ">" : ">=", low);
     else if (isfinite(v->max))
-        snprintf(text, size, "<= %.17g", v->max);
+        snprintf(text, size, "<= %s", high);
     else
         snprintf(text, size, "finite");
 }
@@ -184,7 +187,7 @@ static void range_text(const VariableInfo *v, char *text, size_t size)
 /* STATUS_OK or the logged error naming the variable, its value and what it must be. */
 static Status check_value(Instance *instance, const char *call, const VariableInfo *v)
 {
-    char allowed[256];
+    char allowed[256], value[PYTHON_REPR_SIZE];
     int ok;
     if (v->type == VARIABLE_REAL) {
         const double x = *(const double *)MODEL_DATA(instance, v->offset);
@@ -192,8 +195,8 @@ static Status check_value(Instance *instance, const char *call, const VariableIn
         if (ok)
             return STATUS_OK;
         range_text(v, allowed, sizeof allowed);
-        return instance_log(instance, STATUS_ERROR, call, "%s %s = %.17g %s (allowed: %s%s%s)",
-                            causality_name(v->causality), v->name, x,
+        return instance_log(instance, STATUS_ERROR, call, "%s %s = %s %s (allowed: %s%s%s)",
+                            causality_name(v->causality), v->name, python_repr(x, value),
                             isfinite(x) ? "is outside its range" : "is not finite", allowed,
                             *v->unit ? " " : "", v->unit);
     } else {
@@ -232,10 +235,11 @@ static Status check_outputs(Instance *instance, const char *call, double t)
         const VariableInfo *v = &MODEL.variables[i];
         if (v->causality == CAUSALITY_OUTPUT && v->type == VARIABLE_REAL) {
             const double x = *(const double *)MODEL_DATA(instance, v->offset);
+            char value[PYTHON_REPR_SIZE], time[PYTHON_REPR_SIZE];
             if (!isfinite(x))
                 return instance_log(instance, STATUS_ERROR, call,
-                                    "output %s = %.17g is not finite at t = %.17g s", v->name,
-                                    x, t);
+                                    "output %s = %s is not finite at t = %s s", v->name,
+                                    python_repr(x, value), python_repr(t, time));
         }
     }
     return STATUS_OK;
@@ -416,11 +420,12 @@ Status instance_unsupported(Instance *instance, const char *call)
 
 Status instance_setup(Instance *instance, const char *call, double start_time)
 {
+    char value[PYTHON_REPR_SIZE];
     if (require(instance, call, IN(STATE_INSTANTIATED)) != STATUS_OK)
         return STATUS_ERROR;
     if (!isfinite(start_time))
-        return instance_log(instance, STATUS_ERROR, call, "start time %.17g is not finite",
-                            start_time);
+        return instance_log(instance, STATUS_ERROR, call, "start time %s is not finite",
+                            python_repr(start_time, value));
     instance->start_time = instance->time = start_time;
     return STATUS_OK;
 }
@@ -452,23 +457,25 @@ Status instance_exit_initialization(Instance *instance, const char *call)
 
 Status instance_do_step(Instance *instance, const char *call, double t, double dt)
 {
+    char a[PYTHON_REPR_SIZE], b[PYTHON_REPR_SIZE];
     if (instance->state != STATE_STEP)
         return require(instance, call, IN(STATE_STEP));
     if (!(dt > 0.0 && isfinite(dt)))
         return instance_log(instance, STATUS_ERROR, call,
-                            "communication step %.17g s: it must be finite and > 0", dt);
+                            "communication step %s s: it must be finite and > 0",
+                            python_repr(dt, a));
     if (!(fabs(t - instance->time) <= TIME_TOLERANCE * dt))
         return instance_log(instance, STATUS_ERROR, call,
-                            "step at t = %.17g s, but the instance is at t = %.17g s (a step "
+                            "step at t = %s s, but the instance is at t = %s s (a step "
                             "starts where the last one ended, or at a restored state's time)",
-                            t, instance->time);
+                            python_repr(t, a), python_repr(instance->time, b));
     if (check_causality(instance, call, CAUSALITY_INPUT) != STATUS_OK)
         return STATUS_ERROR;
     instance->message.text[0] = '\0';
     if (MODEL.do_step(instance->core, instance->values, t, dt, &instance->message)
         != MODEL_OK)
-        return instance_log(instance, STATUS_ERROR, call, "at t = %.17g s: %s", t,
-                            instance->message.text);
+        return instance_log(instance, STATUS_ERROR, call, "at t = %s s: %s",
+                            python_repr(t, a), instance->message.text);
     if (check_outputs(instance, call, t + dt) != STATUS_OK)
         return STATUS_ERROR;
     instance->time = t + dt;

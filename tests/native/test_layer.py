@@ -17,6 +17,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from passive_arm.devtools.references import compare, output_names
+from passive_arm.engine.fmi import FmuLogger
 from passive_arm.fmus.build import discover_models
 
 MODELS = {m.model_identifier: m for m in discover_models()}
@@ -126,13 +127,16 @@ class Native:
                          modelIdentifier=self.md.coSimulation.modelIdentifier,
                          instanceName=name)
         if self.version == "2.0":
-            self.slave.instantiate(loggingOn=True, callbacks=None)
-            self._keep = None
+            self.logger = FmuLogger()
+            self.slave.instantiate(loggingOn=True, callbacks=self.logger.callbacks)
         else:
             self.slave.instantiate(loggingOn=True, logMessage=self._log3)
 
     def _log3(self, _env, status, _category, message):
         self.log.append(message.decode())
+
+    def log_text(self) -> str:
+        return self.logger.text() if self.version == "2.0" else "\n".join(self.log)
 
     def start(self):
         if self.version == "2.0":
@@ -165,30 +169,27 @@ class Native:
 
 @pytest.fixture(params=[(v, n) for v in VERSIONS for n in sorted(MODELS)],
                 ids=lambda p: f"{p[1]}-fmi{p[0][0]}")
-def native(request, native_fmu_paths, capfd):
+def native(request, native_fmu_paths):
     version, name = request.param
     instance = Native(native_fmu_paths[version][name], f"sm-{name}")
-    instance.capfd = capfd
     yield instance
     instance.free()
-
-
-def _log_text(instance) -> str:
-    # FMI 2.0 messages reach fmpy's default logger (printed); FMI 3.0 ones the callback.
-    return "\n".join(instance.log) + instance.capfd.readouterr().out
 
 
 def _refused(instance, call, *args, text):
     with pytest.raises(FMICallException) as failure:
         call(*args)
     assert failure.value.status == 3  # fmi2Error / fmi3Error: not a fatal
-    log = _log_text(instance)
+    log = instance.log_text()
     assert text in log, log
 
 
 def _first_parameter(instance):
-    return next(v.name for v in instance.md.modelVariables
-                if v.causality == "parameter" and v.type in ("Real", "Float64"))
+    name = next((v.name for v in instance.md.modelVariables
+                 if v.causality == "parameter" and v.type in ("Real", "Float64")), None)
+    if name is None:  # e.g. IdealSensor: no parameter to refuse
+        pytest.skip("the model has no Real parameter")
+    return name
 
 
 def test_a_step_after_terminate_is_refused(native):
@@ -202,7 +203,7 @@ def test_a_step_that_jumps_back_is_refused(native):
     native.start()
     native.step(0.0, 0.001)
     _refused(native, native.step, 0.0, 0.001,
-             text="step at t = 0 s, but the instance is at t = 0.001 s")
+             text="step at t = 0.0 s, but the instance is at t = 0.001 s")
 
 
 def test_a_fixed_parameter_set_in_step_mode_is_refused(native):
@@ -226,8 +227,10 @@ def test_nan_and_out_of_range_values_are_named(native):
 
 
 def test_a_parameter_outside_its_range_fails_initialisation_naming_it(native):
-    bounded = next(v for v in native.md.modelVariables if v.causality == "parameter"
-                   and v.type in ("Real", "Float64") and v.min is not None)
+    bounded = next((v for v in native.md.modelVariables if v.causality == "parameter"
+                    and v.type in ("Real", "Float64") and v.min is not None), None)
+    if bounded is None:  # e.g. IdealSensor: no parameter to refuse
+        pytest.skip("the model has no bounded Real parameter")
     if native.version == "2.0":
         native.slave.setupExperiment(startTime=0.0)
         native.slave.enterInitializationMode()
@@ -235,7 +238,7 @@ def test_a_parameter_outside_its_range_fails_initialisation_naming_it(native):
         native.slave.enterInitializationMode(startTime=0.0)
     native.set_real({bounded.name: float(bounded.min) - 1.0})
     _refused(native, native.slave.exitInitializationMode,
-             text=f"parameter {bounded.name} = {float(bounded.min) - 1.0:.17g}")
+             text=f"parameter {bounded.name} = {float(bounded.min) - 1.0!r}")
 
 
 def test_garbage_and_foreign_states_are_refused_and_a_state_restores(native,

@@ -8,76 +8,9 @@
 #include <string.h>
 
 #include "model_variables.h"
+#include "python_repr.h"
 #include "digital.h"
 
-/* Python's repr() of a float (the shortest digits that read back, in its layout), so the
- * messages name values as the Python FMU's do. */
-static const char *py_repr(double x, char text[40])
-{
-    char digits[32], mantissa[20];
-    int precision, exponent, n, decpt, i, k = 0;
-    if (isnan(x))
-        return strcpy(text, "nan");
-    if (isinf(x))
-        return strcpy(text, x > 0 ? "inf" : "-inf");
-    for (precision = 0; precision < 17; ++precision) {
-        snprintf(digits, sizeof digits, "%.*e", precision, x);
-        if (strtod(digits, NULL) == x)
-            break;
-    }
-    /* digits is [-]d[.ddd]e[+-]xx */
-    {
-        const char *p = digits;
-        if (*p == '-') {
-            text[k++] = '-';
-            ++p;
-        }
-        for (n = 0; *p != 'e'; ++p)
-            if (*p != '.')
-                mantissa[n++] = *p;
-        mantissa[n] = '\0';
-        exponent = atoi(p + 1);
-    }
-    while (n > 1 && mantissa[n - 1] == '0')
-        mantissa[--n] = '\0';
-    decpt = exponent + 1;
-    if (decpt <= -4 || decpt > 16) {
-        text[k++] = mantissa[0];
-        if (n > 1) {
-            text[k++] = '.';
-            for (i = 1; i < n; ++i)
-                text[k++] = mantissa[i];
-        }
-        /* |exponent| <= 324 */
-        text[k++] = 'e';
-        text[k++] = exponent < 0 ? '-' : '+';
-        exponent = abs(exponent);
-        if (exponent >= 100)
-            text[k++] = (char)('0' + exponent / 100);
-        text[k++] = (char)('0' + exponent / 10 % 10);
-        text[k++] = (char)('0' + exponent % 10);
-        text[k] = '\0';
-        return text;
-    }
-    if (decpt <= 0) {
-        text[k++] = '0';
-        text[k++] = '.';
-        for (i = 0; i < -decpt; ++i)
-            text[k++] = '0';
-        for (i = 0; i < n; ++i)
-            text[k++] = mantissa[i];
-    } else {
-        for (i = 0; i < decpt; ++i)
-            text[k++] = i < n ? mantissa[i] : '0';
-        text[k++] = '.';
-        if (decpt >= n)
-            text[k++] = '0';
-        for (i = decpt; i < n; ++i)
-            text[k++] = mantissa[i];
-    }
-    text[k] = '\0';
-    return text;
-}
 
 static void parameters_of(const ModelValues *v, SlidingControllerParameters *p)
 {
@@ -166,37 +99,37 @@ static void update_outputs(ModelValues *v, const ControllerOutput *out)
 static int refusal(const SlidingController *c, const ModelValues *v, int code, double t,
                    double dt, ModelMessage *message)
 {
-    char a[40], b[40], d[40];
+    char a[PYTHON_REPR_SIZE], b[PYTHON_REPR_SIZE], d[PYTHON_REPR_SIZE];
     switch (code) {
     case CONTROLLER_NYQUIST:
         return model_error(message, "bandwidth = %s rad/s must be below the Nyquist "
-                           "frequency pi / sample_time = %s rad/s", py_repr(c->refused, a),
-                           py_repr(3.141592653589793 / dt, b));
+                           "frequency pi / sample_time = %s rad/s", python_repr(c->refused, a),
+                           python_repr(3.141592653589793 / dt, b));
     case CONTROLLER_CURRENT_REF:
         return model_error(message, "current loop: current_ref = %s is not finite",
-                           py_repr(c->refused, a));
+                           python_repr(c->refused, a));
     case CONTROLLER_REFERENCE_DOMAIN:
         return model_error(message, "math domain error: sin(ref_frequency * t) with "
                            "ref_frequency * t = %s (ref_frequency = %s, t = %s)",
-                           py_repr(c->refused, a), py_repr(v->ref_frequency, b),
-                           py_repr(t, d));
+                           python_repr(c->refused, a), python_repr(v->ref_frequency, b),
+                           python_repr(t, d));
     case CONTROLLER_NOMINAL_DOMAIN:
         return model_error(message, "math domain error: the nominal model's cosines of q1 "
-                           "+ q2 + q3 with q1 = %s, q2 = %s, q3 = %s", py_repr(v->q1, a),
-                           py_repr(v->q2, b), py_repr(v->q3, d));
+                           "+ q2 + q3 with q1 = %s, q2 = %s, q3 = %s", python_repr(v->q1, a),
+                           python_repr(v->q2, b), python_repr(v->q3, d));
     case CONTROLLER_ZERO_GAIN:
         return model_error(message, "float division by zero: nominal model b_hat = %s for "
-                           "joint %d", py_repr(c->refused, a),
+                           "joint %d", python_repr(c->refused, a),
                            c->mode == CONTROLLER_SUPERVISOR_MODE
                                ? supervisor_controlled_joint(&c->supervisor) : c->mode);
     case CONTROLLER_DESIGN_ZERO:
         return model_error(message, "float division by zero: current loop design 1 - "
                            "exp(-sample_time * motor_resistance / motor_inductance) = 0.0 "
-                           "at sample_time = %s", py_repr(c->refused, a));
+                           "at sample_time = %s", python_repr(c->refused, a));
     case CONTROLLER_TORQUE_ZERO:
         return model_error(message, "float division by zero: motor_gear_efficiency * "
                            "motor_gear_ratio * motor_torque_constant = %s",
-                           py_repr(c->refused, a));
+                           python_repr(c->refused, a));
     default:
         return MODEL_OK;
     }
@@ -208,17 +141,17 @@ static int initialize(void *core, void *values, double start_time, ModelMessage 
     SlidingController *c = core;
     SlidingControllerParameters p;
     double q[3], qd[3];
-    char a[40], b[40];
+    char a[PYTHON_REPR_SIZE], b[PYTHON_REPR_SIZE];
     int bad, code;
     parameters_of(v, &p);
     switch (sliding_controller_init(c, &p, &bad)) {
     case CONTROLLER_MF_ORDER:
         return model_error(message, "mf_center_%d = %s must be greater than mf_center_%d = "
-                           "%s (sets ascend in S)", bad + 1, py_repr(p.mf_center[bad], a),
-                           bad, py_repr(p.mf_center[bad - 1], b));
+                           "%s (sets ascend in S)", bad + 1, python_repr(p.mf_center[bad], a),
+                           bad, python_repr(p.mf_center[bad - 1], b));
     case CONTROLLER_BACK_EMF:
         return model_error(message, "back_emf_per_joint_speed = %s must be finite and >= 0",
-                           py_repr(c->stage.loop.back_emf_per_joint_speed, a));
+                           python_repr(c->stage.loop.back_emf_per_joint_speed, a));
     default:
         break;
     }
