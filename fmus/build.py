@@ -42,7 +42,7 @@ PACKAGE_PREFIX = "passive_arm_fmu"
 FRAMEWORK_FILES = ("__init__.py", "framework.py", "models/__init__.py")
 # Base classes of the framework a model class derives from (the model identifier is the
 # name of the one class of its module deriving from one of them).
-SLAVE_BASES = ("CoreSlave", "ActuatorSlave")
+SLAVE_BASES = ("CoreSlave", "ActuatorSlave", "SensorSlave")
 
 
 @dataclass(frozen=True)

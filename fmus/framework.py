@@ -199,6 +199,15 @@ def actuator_variables(core_class, starts: dict) -> tuple[Variable, ...]:
             *(output(s.name, s.unit, s.description) for s in core_class.outputs()))
 
 
+def sensor_variables(core_class, starts: dict) -> tuple[Variable, ...]:
+    """Every variable of a sensor FMU: the core's declared parameters, the sensor
+    interface's inputs (start values from ``starts``, else 0) and outputs."""
+    return (*parameter_variables(core_class.parameters),
+            *(input(s.name, starts.get(s.name, 0.0), s.unit, s.description)
+              for s in core_class.inputs()),
+            *(output(s.name, s.unit, s.description) for s in core_class.outputs()))
+
+
 class CoreSlave(Fmi2Slave):
     """Base class of every passive-arm FMU: declared variables mapped onto a core.
 
@@ -658,3 +667,27 @@ class ActuatorSlave(CoreSlave):
         core = self.core
         self.tau, self.current = core.tau, core.current
         self.voltage, self.power = core.voltage, core.power
+
+
+class SensorSlave(CoreSlave):
+    """Base of the sensor FMUs, which share one interface so a scenario swaps them by name.
+
+    A subclass sets :attr:`core_class` (a :class:`passive_arm.plant.sensors.base.Sensor`)
+    and ``variables = sensor_variables(core_class, starts)``; the core is built from its
+    declared parameters and sampled on the interface's inputs at the start of each step.
+    """
+
+    core_class: ClassVar[type]
+
+    def create_core(self):
+        cls = self.core_class
+        self.core = cls.from_values({p.name: getattr(self, p.name) for p in cls.parameters})
+        self.core.initialize((self.q1, self.q2, self.q3), (self.qd1, self.qd2, self.qd3))
+
+    def step_core(self, t, dt):
+        self.core.step(t, dt, (self.q1, self.q2, self.q3), (self.qd1, self.qd2, self.qd3))
+        self.update_outputs()
+
+    def update_outputs(self):
+        (self.q1_meas, self.q2_meas, self.q3_meas,
+         self.qd1_meas, self.qd2_meas, self.qd3_meas) = self.core.measured

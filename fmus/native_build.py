@@ -19,12 +19,15 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import importlib.util
 import json
 import math
 import os
+import platform
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 import uuid
 import zipfile
@@ -51,10 +54,15 @@ CFLAGS = ("-std=c99", "-O2", "-fPIC", "-fvisibility=hidden", "-Wall", "-Wextra",
 
 
 def fmi_headers() -> Path:
-    """The FMI 2.0 and 3.0 headers shipped with the installed fmpy."""
-    import fmpy
+    """The FMI 2.0 and 3.0 headers shipped with the installed fmpy.
 
-    return Path(fmpy.__file__).parent / "c-code"
+    Only located, never imported: the headers are data, and fmpy (an FMI importer) belongs
+    to the orchestration, not to the FMUs' build."""
+    spec = importlib.util.find_spec("fmpy")
+    if spec is None or not spec.submodule_search_locations:
+        raise NativeBuildError("the FMI headers come from fmpy's c-code/ folder: fmpy is "
+                               "not installed (pip install fmpy)")
+    return Path(next(iter(spec.submodule_search_locations))) / "c-code"
 
 
 def model_class(model: ModelSource):
@@ -347,17 +355,34 @@ def compiler() -> str | None:
     return shutil.which(os.environ.get("CC", "cc"))
 
 
+# The FMI standards' names: FMI 2.0 section 2.3 (<system><bits>), FMI 3.0 section 2.5.1.4
+# (<architecture>-<system>).
+_SYSTEMS = {"linux": ("linux", ".so"), "darwin": ("darwin", ".dylib"), "win32": ("win", ".dll")}
+_ARCHITECTURES = {"x86_64": "x86_64", "amd64": "x86_64", "aarch64": "aarch64",
+                  "arm64": "aarch64", "i386": "x86", "i686": "x86", "x86": "x86"}
+
+
+def _system() -> tuple[str, str]:
+    key = next((k for k in _SYSTEMS if sys.platform.startswith(k)), None)
+    if key is None:
+        raise NativeBuildError(f"native FMUs: unsupported platform {sys.platform!r}")
+    return _SYSTEMS[key]
+
+
 def platform_folder(fmi_version: str) -> str:
     """``binaries/`` folder of this platform in an FMU of ``fmi_version``."""
-    import fmpy
-
-    return fmpy.platform if fmi_version == "2.0" else fmpy.platform_tuple
+    system = _system()[0]
+    if fmi_version == "2.0":
+        return f"{system}{64 if sys.maxsize > 2**32 else 32}"
+    machine = platform.machine().lower()
+    architecture = _ARCHITECTURES.get(machine)
+    if architecture is None:
+        raise NativeBuildError(f"native FMUs: no FMI 3.0 name for the architecture {machine!r}")
+    return f"{architecture}-{'windows' if system == 'win' else system}"
 
 
 def _shared_library_suffix() -> str:
-    import fmpy
-
-    return fmpy.sharedLibraryExtension
+    return _system()[1]
 
 
 def compile_binary(sources_dir: Path, c_files: list[str], target: Path,

@@ -7,15 +7,21 @@ starts fast. Nothing imports this module.
 Everything is written under the output folder given (default ``passive-arm-out/`` in the
 current folder). User errors (a bad scenario, a missing file) end with a one-line cause on
 stderr and exit status 2; a failed run with 1; an interruption with 130.
+
+Every command that writes ends with one line on stdout naming what it wrote; before it,
+progress on stderr and a summary (a table, a line per FMU). ``--quiet`` leaves out both:
+only that last line (and warnings) remain.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import re
 import signal
 import sys
+import time
 from pathlib import Path
 
 DEFAULT_OUT = Path("passive-arm-out")
@@ -31,6 +37,7 @@ def _one_line(text) -> str:
 
 
 def _progress_wanted(args) -> bool:
+    """A run's progress line: on a terminal only (a log gets one line per finished run)."""
     return not args.quiet and sys.stderr.isatty()
 
 
@@ -39,6 +46,12 @@ def _log(args):
     if args.quiet:
         return None
     return lambda message: print(message, file=sys.stderr, flush=True)
+
+
+def _summary(args, text: str) -> None:
+    """What a command did, before its last line; left out with ``--quiet``."""
+    if not args.quiet:
+        print(text)
 
 
 # -- shared options ------------------------------------------------------------------------
@@ -50,9 +63,16 @@ def _add_fmu_dir(parser) -> None:
 
 
 def _add_overrides(parser, help_text="override: component.variable=value, "
-                                     "experiment.<key>=value, actuator=<name> (repeatable)"):
+                                     "experiment.<key>=value, actuator=<name>, sensor=<name> "
+                                     "(repeatable)"):
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help=help_text)
+
+
+def _add_quiet(parser) -> None:
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress and no summary: only the last line, naming what "
+                             "was written")
 
 
 def _add_study_arguments(parser, default_out: Path) -> None:
@@ -63,7 +83,7 @@ def _add_study_arguments(parser, default_out: Path) -> None:
     _add_overrides(parser, "override applied to every scenario")
     parser.add_argument("--stop-time", type=float, default=None, metavar="SECONDS",
                         help="shorten every run to SECONDS, events scaled (a quick look)")
-    parser.add_argument("--quiet", action="store_true", help="no progress output")
+    _add_quiet(parser)
 
 
 # -- build ---------------------------------------------------------------------------------
@@ -73,27 +93,32 @@ def _build(args) -> int:
     from passive_arm.fmus.native_build import (FMI_VERSIONS, NativeBuildError,
                                                build_all_native, compiler)
 
+    counts = {"built": 0, "up to date": 0}
+
     def report(what, paths, rebuilt):
         for name, path in paths.items():
-            print(f"{name} ({what}): {path} ({'built' if name in rebuilt else 'up to date'})")
+            state = "built" if name in rebuilt else "up to date"
+            counts[state] += 1
+            _summary(args, f"{name} ({what}): {path} ({state})")
 
     rebuilt = []
     report("Python, FMI 2.0", build_all(args.out, force=args.force, rebuilt=rebuilt), rebuilt)
     if args.python_only:
-        return 0
-    if compiler() is None:
-        print("native FMUs: skipped, no C compiler found (set CC or install cc); the Python "
-              "FMUs above work without one")
-        return 0
-    for version in FMI_VERSIONS:
-        rebuilt = []
-        try:
-            paths = build_all_native(args.out, version, force=args.force, rebuilt=rebuilt)
-        except NativeBuildError as exc:
-            print(f"passive-arm build: native FMI {version} FMUs failed: {exc}",
-                  file=sys.stderr)
-            return EXIT_FAILED_RUN
-        report(f"native, FMI {version}", paths, rebuilt)
+        pass
+    elif compiler() is None:
+        print("passive-arm build: note: native FMUs skipped, no C compiler found (set CC or "
+              "install cc); the Python FMUs work without one", file=sys.stderr)
+    else:
+        for version in FMI_VERSIONS:
+            rebuilt = []
+            try:
+                paths = build_all_native(args.out, version, force=args.force, rebuilt=rebuilt)
+            except NativeBuildError as exc:
+                print(f"passive-arm build: native FMI {version} FMUs failed: {exc}",
+                      file=sys.stderr)
+                return EXIT_FAILED_RUN
+            report(f"native, FMI {version}", paths, rebuilt)
+    print(f"FMUs in {args.out}: {counts['built']} built, {counts['up to date']} up to date")
     return 0
 
 
@@ -120,8 +145,10 @@ def _run(args) -> int:
               file=sys.stderr)
         return EXIT_FAILED_RUN
     factor = scenario.stop_time / result.wall_time_s if result.wall_time_s > 0 else 0.0
-    print(f"{scenario.name}: {result.steps_done} steps, {scenario.stop_time:g} s simulated "
-          f"in {result.wall_time_s:.2f} s ({factor:.0f}x real time){warnings}; results in "
+    verdict = f"{run.metrics['verdict']}; " if run.metrics else ""
+    print(f"{scenario.name}: {verdict}{result.steps_done} steps, {scenario.stop_time:g} s "
+          f"simulated in {result.wall_time_s:.2f} s ({factor:.0f}x real time){warnings}; "
+          f"results in "
           f"{out_dir}")
     return 0
 
@@ -135,7 +162,7 @@ def _first_sentence(text: str, width: int = 110) -> str:
 
 def _list(args) -> int:
     from passive_arm.engine.fmi import model_description, unit_of
-    from passive_arm.engine.scenario import (ACTUATOR_DIR, SCENARIO_DIR, ScenarioError,
+    from passive_arm.engine.scenario import (FRAGMENT_DIRS, SCENARIO_DIR, ScenarioError,
                                              load_scenario, read_toml)
     from passive_arm.fmus.build import build_all
 
@@ -147,13 +174,14 @@ def _list(args) -> int:
         except ScenarioError as exc:
             what = f"(does not load: {_one_line(exc)})"
         print(f"  {path.stem:24s} {what}")
-    print(f"\nActuators (actuator = <name>, {ACTUATOR_DIR}):")
-    for path in sorted(ACTUATOR_DIR.glob("*.toml")):
-        try:
-            description = read_toml(path).get("description", "")
-        except ScenarioError as exc:
-            description = f"(does not load: {_one_line(exc)})"
-        print(f"  {path.stem:24s} {_first_sentence(description)}")
+    for kind, folder in FRAGMENT_DIRS.items():
+        print(f"\n{kind.capitalize()}s ({kind} = <name>, {folder}):")
+        for path in sorted(folder.glob("*.toml")):
+            try:
+                description = read_toml(path).get("description", "")
+            except ScenarioError as exc:
+                description = f"(does not load: {_one_line(exc)})"
+            print(f"  {path.stem:24s} {_first_sentence(description)}")
     print(f"\nFMUs ({args.fmu_dir}):")
     for name, path in build_all(args.fmu_dir).items():
         md = model_description(path)
@@ -173,39 +201,65 @@ def _paper(args) -> int:
     """A run that fails (the vertical plane may) is part of the report, not an error."""
     from passive_arm.studies.paper import run_paper
 
-    run_paper(args.out, args.fmu_dir, args.overrides, progress=_progress_wanted(args),
-              animate=args.animate, extras=args.extras, tune=args.tune,
-              stop_time=args.stop_time, log=_log(args))
+    started = time.perf_counter()
+    report = run_paper(args.out, args.fmu_dir, args.overrides, progress=_progress_wanted(args),
+                       animate=args.animate, extras=args.extras, tune=args.tune,
+                       stop_time=args.stop_time, log=_log(args), sensing=args.sensing)
+    _report_written(report, started)
     return 0
 
 
 def _actuators(args) -> int:
     from passive_arm.studies.actuators import VARIANTS, run_actuators
 
-    run_actuators(args.out, args.fmu_dir, args.overrides, stop_time=args.stop_time,
-                  progress=_progress_wanted(args), log=_log(args),
-                  variants=VARIANTS if args.variants else ())
+    started = time.perf_counter()
+    report = run_actuators(args.out, args.fmu_dir, args.overrides, stop_time=args.stop_time,
+                           progress=_progress_wanted(args), log=_log(args),
+                           variants=VARIANTS if args.variants else ())
+    _report_written(report, started)
+    return 0
+
+
+def _report_written(report: Path, started: float) -> None:
+    """The last line of a study."""
+    print(f"report: {report} ({time.perf_counter() - started:.1f} s)")
+
+
+def _sensors(args) -> int:
+    from passive_arm.studies.sensors import run_sensors
+
+    run_sensors(args.out, args.fmu_dir, args.overrides, stop_time=args.stop_time,
+                progress=_progress_wanted(args), log=_log(args))
     return 0
 
 
 def _sweep(args) -> int:
     """Run it, print the summary table; 1 if every run failed."""
-    from passive_arm.studies.sweep import read_rows, run_sweep
+    from passive_arm.studies.sweep import SweepExists, read_rows, run_sweep
     from passive_arm.studies.sweep_file import CSV_NAME, load_sweep
 
     sweep = load_sweep(args.sweep_file, max_runs=args.max_runs)
     out_dir = args.out if args.out is not None else DEFAULT_OUT / "sweeps" / sweep.name
-    summary = run_sweep(sweep, out_dir, workers=args.workers or os.cpu_count() or 1,
-                        scheduler=args.scheduler,
-                        resume=args.resume, progress=not args.quiet, fmu_dir=args.fmu_dir)
-    print(summary.table)
-    print(f"{summary.runs} runs ({summary.executed} executed, {summary.failed} failed) in "
-          f"{summary.wall_time_s:.1f} s, {summary.runs_per_minute:.1f} runs/min; results in "
-          f"{out_dir}")
+    try:
+        summary = run_sweep(sweep, out_dir, workers=args.workers or os.cpu_count() or 1,
+                            scheduler=args.scheduler, resume=args.resume,
+                            progress=not args.quiet, fmu_dir=args.fmu_dir)
+    except SweepExists as exc:
+        raise FileExistsError(f"{exc.path} exists; pass --resume to complete it, or choose "
+                              "another output folder (--out)") from None
+    _summary(args, summary.table)
+    if summary.executed == 0:
+        done = f"nothing left to run: all {summary.runs} runs are in {CSV_NAME}"
+    else:
+        rate = (f", {summary.runs_per_minute:.1f} runs/min"
+                if math.isfinite(summary.runs_per_minute) else "")
+        done = (f"{summary.runs} runs ({summary.executed} executed, {summary.failed} failed) "
+                f"in {summary.wall_time_s:.1f} s{rate}")
+    print(f"{done}; results in {out_dir}")
     if summary.runs and summary.failed == summary.runs:
         first = next(row["error"] for row in read_rows(out_dir / CSV_NAME))
-        print(f"error: all {summary.runs} runs failed; first error: {first}",
-              file=sys.stderr)
+        print(f"passive-arm sweep: error: all {summary.runs} runs failed; first error: "
+              f"{first}", file=sys.stderr)
         return EXIT_FAILED_RUN
     return 0
 
@@ -242,8 +296,8 @@ def _bench(args) -> int:
         raise ValueError(f"--repeat = {args.repeat} must be >= 1")
     report = bench(args.out, args.fmu_dir, repeat=args.repeat, quick=args.quick,
                    long_run=args.long_run, sweep=not args.no_sweep, cases=args.cases,
-                   log=lambda text: print(text, file=sys.stderr, flush=True))
-    print(format_table(report))
+                   log=_log(args) or (lambda _text: None))
+    _summary(args, format_table(report))
     print(f"bench.json in {args.out}")
     return 0
 
@@ -264,6 +318,7 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--force", action="store_true", help="rebuild every FMU")
     build.add_argument("--python-only", action="store_true",
                        help="only the Python (pythonfmu) FMUs, not the native ones")
+    _add_quiet(build)
     build.set_defaults(func=_build)
 
     run = commands.add_parser("run", help="run one scenario; write results.csv, run.json, "
@@ -274,12 +329,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"output folder (default {DEFAULT_OUT}/<scenario name>)")
     _add_overrides(run)
     _add_fmu_dir(run)
-    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_quiet(run)
     run.add_argument("--animate", action="store_true", help="also write arm.gif")
     run.set_defaults(func=_run)
 
-    listing = commands.add_parser("list", help="list the scenarios, actuators and FMUs with "
-                                               "their variables")
+    listing = commands.add_parser("list", help="list the scenarios, actuators, sensors and "
+                                               "FMUs with their variables")
     _add_fmu_dir(listing)
     listing.set_defaults(func=_list)
 
@@ -291,6 +346,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="skip the scenarios beyond the paper")
     paper.add_argument("--tune", action="store_true",
                        help="also run the AFSC tuning search and report it")
+    paper.add_argument("--no-sensing", dest="sensing", action="store_false",
+                       help="skip rechecking the claims under realistic sensing (three "
+                            "more runs with the encoder_realistic sensor)")
     paper.set_defaults(func=_paper)
 
     actuators = commands.add_parser("actuators", help="run CSMC and AFSC with every "
@@ -300,6 +358,13 @@ def build_parser() -> argparse.ArgumentParser:
     actuators.add_argument("--no-variants", dest="variants", action="store_false",
                            help="skip the DC-motor variants that isolate causes")
     actuators.set_defaults(func=_actuators)
+
+    sensors = commands.add_parser("sensors", help="run CSMC, boundary-layer SMC and AFSC with "
+                                                  "ideal and encoder sensors (resolution, "
+                                                  "speed estimate, noise, delay) and write "
+                                                  "report.md with the claims rechecked")
+    _add_study_arguments(sensors, DEFAULT_OUT / "sensors")
+    sensors.set_defaults(func=_sensors)
 
     sweep = commands.add_parser(
         "sweep", help="run a parameter sweep / Monte Carlo study on Dask",
@@ -320,7 +385,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--max-runs", type=int, default=None, metavar="N",
                        help="allow up to N runs (default: the sweep file's max_runs, "
                             "else 10000)")
-    sweep.add_argument("--quiet", action="store_true", help="no progress line")
+    _add_quiet(sweep)
     sweep.set_defaults(func=_sweep)
 
     for name, default_out, function, help_text in (
@@ -335,6 +400,7 @@ def build_parser() -> argparse.ArgumentParser:
                             help=f"file to write (default {default_out})")
         _add_overrides(export, "override, as for `run` (repeatable)")
         _add_fmu_dir(export)
+        _add_quiet(export)
         export.set_defaults(func=function)
 
     bench = commands.add_parser(
@@ -353,6 +419,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--no-sweep", action="store_true", help="skip the sweep cases")
     bench.add_argument("--cases", type=lambda text: text.split(","), default=None,
                        metavar="A,B", help="run only these cases (default: all)")
+    _add_quiet(bench)
     bench.set_defaults(func=_bench)
     return parser
 

@@ -73,9 +73,10 @@ def test_the_distribution_installs_one_import_package():
     listed = set(config["packages"])
     packages = {name for name, path in MODULES.items() if path.name == "__init__.py"}
     assert packages <= listed, f"not in pyproject's package list: {packages - listed}"
-    # The other entries are the data folders (no code), installed with the package.
+    # The other entries are the data and C source folders (no Python), installed with it.
     for name in listed - packages:
-        folder = FOLDERS["passive_arm"].joinpath(*name.split(".")[1:])
+        package = max((p for p in FOLDERS if name.startswith(p + ".")), key=len)
+        folder = FOLDERS[package].joinpath(*name[len(package) + 1:].split("."))
         assert folder.is_dir() and not list(folder.glob("*.py")), name
     # Installed (editable or not), the one top-level name is passive_arm.
     assert passive_arm.plant.__name__ == "passive_arm.plant"

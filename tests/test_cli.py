@@ -76,6 +76,9 @@ def test_failed_run_exits_1_with_partial_results(in_tmp, toy_scenario, capsys):
 
 @pytest.mark.parametrize("argv, message", [
     (["run", "no_such_scenario"], "scenario 'no_such_scenario' not found"),
+    (["run", "paper_afs"], "scenario 'paper_afs' not found (did you mean 'paper_afsc'?)"),
+    (["run", "paper", "--set", "plant.m3=abc"],
+     "error: --set plant.m3=abc: components.plant.parameters.m3 = 'abc' is not a number"),
     (["run", "paper", "--set", "experiment.stop_tme=1"], "unknown key 'stop_tme'"),
     (["run", "paper", "--set", "plant.m3"], "is not of the form key=value"),
 ])
@@ -98,7 +101,12 @@ def test_bad_variable_in_a_scenario_file_is_named(in_tmp, toy_scenario, capsys):
 def test_list_and_build(in_tmp, capsys):
     assert main(["build", "--out", "built"]) == 0
     built = capsys.readouterr().out
-    assert "PassiveArm: built/PassiveArm.fmu" in built
+    assert "PassiveArm (Python, FMI 2.0): built/PassiveArm.fmu (built)" in built
+    assert "PassiveArm (native, FMI 3.0): built/native-fmi3/PassiveArm.fmu (built)" in built
+    assert main(["build", "--out", "built"]) == 0
+    again = capsys.readouterr().out
+    assert "PassiveArm (Python, FMI 2.0): built/PassiveArm.fmu (up to date)" in again
+    assert ": 0 built, " in again.splitlines()[-1]
     assert main(["list", "--fmu-dir", "built"]) == 0
     listing = capsys.readouterr().out
     assert "paper_afsc" in listing and "direct" in listing
@@ -112,7 +120,8 @@ def test_every_subcommand_is_in_the_parser_and_nothing_imports_the_cli():
         return parser._subparsers._group_actions[0].choices
 
     assert set(choices(build_parser())) == {"build", "run", "list", "paper", "actuators",
-                                            "sweep", "export-ssp", "export-fmu", "bench"}
+                                            "sensors", "sweep", "export-ssp", "export-fmu",
+                                            "bench"}
 
 
 def test_a_failure_between_recorded_samples_gives_its_own_time(in_tmp, toy_scenario, capsys):
@@ -141,15 +150,23 @@ def test_warnings_are_counted_in_run_json_and_the_summary(in_tmp, toy_scenario, 
     assert record["fmi_warnings"] == {"plant": 20}
 
 
-@pytest.mark.parametrize("value, message", [
-    ("4294967297", "disturbance_seed = 4294967297 does not fit an FMI Integer"),
-    ("99999999999999999999", "disturbance_seed = 99999999999999999999 does not fit"),
-    ("-1", "disturbance_seed = -1 is outside the range of disturbance_seed: >= 0"),
-    ("3.5", "disturbance_seed = 3.5: disturbance_seed is an Integer variable"),
+@pytest.mark.parametrize("override, message", [
+    ("plant.disturbance_seed=4294967297",
+     "disturbance_seed = 4294967297 does not fit an FMI Integer"),
+    ("plant.disturbance_seed=99999999999999999999",
+     "disturbance_seed = 99999999999999999999 does not fit"),
+    ("plant.disturbance_seed=-1",
+     "disturbance_seed = -1 is outside the range of disturbance_seed: >= 0"),
+    ("plant.disturbance_seed=3.5",
+     "disturbance_seed = 3.5: disturbance_seed is an Integer variable"),
+    ("plant.m3=0", "components.plant.parameters.m3 = 0 is outside the range of m3: > 0 kg"),
+    ("components.plant.fmu=my/x.fmu", "components.plant.fmu: FMU 'my/x.fmu' not found"),
 ])
-def test_integers_are_checked_before_anything_runs(in_tmp, capsys, value, message):
-    assert main(["run", "paper_afsc", "--set", f"plant.disturbance_seed={value}"]) == 2
+def test_values_are_checked_before_anything_runs(in_tmp, capsys, override, message):
+    assert main(["run", "paper_afsc", "--set", override]) == 2
     err = capsys.readouterr().err.strip()
+    # The error names the --set as typed, not the installed scenario file.
+    assert err.startswith(f"passive-arm run: error: --set {override}: ")
     assert len(err.splitlines()) == 1 and message in err
     # The FMUs were built (their ranges are in their model descriptions); nothing ran.
     assert [p.name for p in (in_tmp / "passive-arm-out").iterdir()] == ["fmus"]

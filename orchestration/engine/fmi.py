@@ -289,6 +289,32 @@ def unit_of(variable) -> str:
     return (declared.unit or "") if declared is not None else ""
 
 
+def variable_metadata(fmu_files: dict, name: str) -> tuple[str, str]:
+    """Unit and description of the variable ``"component.variable"``, from the model
+    description of the component's FMU.
+
+    Parameters
+    ----------
+    fmu_files : dict
+        Component -> ``.fmu`` path.
+    name : str
+
+    Returns
+    -------
+    tuple of str
+        ``(unit, description)``; empty strings where the component, its file or the
+        variable is not there (figures then show the bare name).
+    """
+    component, _, variable = name.partition(".")
+    path = fmu_files.get(component)
+    if path is None or not Path(path).is_file():
+        return "", ""
+    for v in model_description(path).modelVariables:
+        if v.name == variable:
+            return unit_of(v), v.description or ""
+    return "", ""
+
+
 class FmuInstance:
     """One instantiated co-simulation FMU, logging on.
 

@@ -50,7 +50,7 @@ from passive_arm.engine.events import TimedEvents
 from passive_arm.engine.fmi import (FMI2_FATAL, FmuFailure, FmuInstance, fmu_summary,
                                     open_instance, status_name, unit_of)
 from passive_arm.engine.observers import CallTimer, ProgressObserver, Recorder
-from passive_arm.engine.progress import ProgressBar
+from passive_arm.engine.progress import ProgressLine
 from passive_arm.engine.results import RunResult
 from passive_arm.engine.scenario import Scenario, ScenarioError, load_scenario
 from passive_arm.engine.system import check_against_fmus, recorded_signals, resolve_fmus
@@ -166,8 +166,8 @@ def run(scenario, fmu_dir, progress=False, build: bool = True,
         The FMU build folder (``passive-arm build`` output) where model identifiers are
         looked up.
     progress : bool or callable
-        True: a progress bar on stderr; a callable is called as ``progress(t, stop_time)``
-        about 200 times per run.
+        True: a progress line on stderr (:class:`~passive_arm.engine.progress.ProgressLine`);
+        a callable is called as ``progress(t, stop_time)`` about 200 times per run.
     build : bool
         Build missing or outdated FMUs of this repository into ``fmu_dir`` first.
     profile : bool
@@ -202,8 +202,9 @@ def _run(scenario, paths, variables, progress, profile, interruptions) -> RunRes
     h, n_steps = scenario.step, scenario.n_steps
     interval = scenario.record_multiple
     instances: dict[str, FmuInstance] = {}
-    bar = ProgressBar(scenario.stop_time) if progress is True else None
-    report = bar if bar is not None else (progress if callable(progress) else None)
+    bar = ProgressLine(scenario.name, scenario.stop_time, "s") if progress is True else None
+    report = ((lambda t, _stop_time: bar.update(t)) if bar is not None
+              else progress if callable(progress) else None)
     observers = [ProgressObserver(report)] if report is not None else []
     timer = CallTimer() if profile else None
     status, error, steps_done, timing, failed_at = "ok", None, 0, None, None
@@ -273,7 +274,7 @@ def _run(scenario, paths, variables, progress, profile, interruptions) -> RunRes
         for instance in instances.values():
             instance.close()
         if bar is not None:
-            bar.close()
+            bar.finish()
     wall = wall_clock.perf_counter() - started
 
     rows = recorder.rows if recorder is not None else 0

@@ -1,64 +1,107 @@
-"""A one-line progress bar on stderr for long runs (only drawn on a terminal)."""
+"""The one progress line of every long job on stderr: a run's simulated time, a sweep's
+runs."""
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
 WIDTH = 30
 # Redraw at most this often (s): drawing is cheap but terminals are not.
 MIN_INTERVAL_S = 0.1
+# Off a terminal (a log file) a line is written at every this-many-th of the total.
+LOG_LINES = 20
 
 
-class ProgressBar:
-    """Progress of a simulation in simulated seconds, with wall time and an ETA.
+class ProgressLine:
+    """How far a job is: a bar, ``done/total`` in its unit, elapsed time, ETA and a note.
 
-    Call the bar as ``bar(t, stop_time)``; :meth:`close` ends the line.
+    On a terminal the line is redrawn in place (at most every :data:`MIN_INTERVAL_S`, and
+    at the end, which ends the line); elsewhere a new line is written at every
+    :data:`LOG_LINES`-th of the total, so a log holds about that many. Time counts from
+    :meth:`start`, else from the first update (set-up time is not in the ETA).
 
     Parameters
     ----------
-    stop_time : float
-        Simulated seconds at 100 %.
-    stream : file, optional
-        Default ``sys.stderr``; nothing is drawn unless it is a terminal (or ``force``).
     label : str
-    force : bool
-        Draw even when the stream is not a terminal.
+        What progresses (a scenario's name, ``sweep <name>``).
+    total : float
+        ``done`` at 100 %.
+    unit : str
+        Of ``done`` and ``total`` (``s``, ``runs``).
+    stream : file, optional
+        Default ``sys.stderr``.
+    enabled : bool
+        False draws nothing (``--quiet``).
     """
 
-    def __init__(self, stop_time: float, stream=None, label: str = "simulating",
-                 force: bool = False):
-        self.stop_time = stop_time
+    def __init__(self, label: str, total: float, unit: str = "", stream=None,
+                 enabled: bool = True):
+        self.label, self.total, self.unit, self.enabled = label, total, unit, enabled
         self.stream = sys.stderr if stream is None else stream
-        self.label = label
-        self.enabled = force or bool(getattr(self.stream, "isatty", lambda: False)())
-        self.started = None  # set by the first update, so set-up time is not in the ETA
-        self.last_draw = -MIN_INTERVAL_S
-        self.drawn = False
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.started = None
+        self.last_draw = -math.inf
+        self.logged = 0  # LOG_LINES-ths of the total written off a terminal
+        self.drawn = 0  # length of the line drawn on a terminal
+        self.open = False
 
-    def __call__(self, t: float, stop_time: float | None = None) -> None:
+    def start(self) -> None:
+        """Count the elapsed time (and the ETA) from now."""
+        self.started = time.perf_counter()
+
+    @property
+    def elapsed_s(self) -> float:
+        """Seconds since :meth:`start` or the first update (0 before either)."""
+        return 0.0 if self.started is None else time.perf_counter() - self.started
+
+    def update(self, done: float, note: str = "") -> None:
+        """Show ``done`` of the total, and ``note`` after it (a failure count, a rate)."""
         if not self.enabled:
             return
         now = time.perf_counter()
         if self.started is None:
             self.started = now
-        total = stop_time or self.stop_time
-        if now - self.last_draw < MIN_INTERVAL_S and t < total:
+        fraction = min(1.0, done / self.total) if self.total > 0 else 1.0
+        finished = fraction >= 1.0
+        if self.tty:
+            if now - self.last_draw < MIN_INTERVAL_S and not finished:
+                return
+        elif int(fraction * LOG_LINES) <= self.logged:
             return
         self.last_draw = now
-        fraction = min(1.0, t / total) if total > 0 else 1.0
         elapsed = now - self.started
-        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float("nan")
+        eta = elapsed * (1.0 - fraction) / fraction if fraction > 0 else math.nan
         filled = int(WIDTH * fraction)
-        self.stream.write(f"\r{self.label} [{'#' * filled}{'.' * (WIDTH - filled)}] "
-                          f"{100 * fraction:5.1f}%  t = {t:.3f}/{total:g} s  "
-                          f"{elapsed:.1f} s elapsed, ETA {eta:.1f} s ")
+        unit = f" {self.unit}" if self.unit else ""
+        text = (f"{self.label} [{'#' * filled}{'.' * (WIDTH - filled)}] "
+                f"{100 * fraction:5.1f}%  {done:g}/{self.total:g}{unit}{note}, "
+                f"{_duration(elapsed)} elapsed, ETA {_duration(eta)}")
+        if self.tty:
+            # Padded to blank the end of a longer line drawn before.
+            self.stream.write(f"\r{text:<{self.drawn}}")
+            self.drawn = max(self.drawn, len(text))
+            self.open = not finished
+            if finished:
+                self.stream.write("\n")
+        else:
+            self.stream.write(f"{text}\n")
+            self.logged = int(fraction * LOG_LINES)
         self.stream.flush()
-        self.drawn = True
 
-    def close(self) -> None:
-        """End the bar's line (if one was drawn)."""
-        if self.drawn:
+    def finish(self) -> None:
+        """End a line left open on a terminal by an interruption (or by a job ending short
+        of its total)."""
+        if self.open:
             self.stream.write("\n")
             self.stream.flush()
-            self.drawn = False
+            self.open = False
+
+
+def _duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "--"
+    if seconds < 60.0:
+        return f"{seconds:.1f} s"
+    return time.strftime("%H:%M:%S", time.gmtime(seconds))

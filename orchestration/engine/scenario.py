@@ -2,15 +2,15 @@
 
 The format is documented in ``orchestration/scenarios/README.md``. :func:`load_scenario`
 reads a file (following ``extends``), applies command-line style overrides, merges the
-actuator fragment and checks everything that can be checked without the FMUs; checks
-against the FMUs' model descriptions (variables, causalities) are done by
+actuator and sensor fragments and checks everything that can be checked without the FMUs;
+checks against the FMUs' model descriptions (variables, causalities) are done by
 :mod:`passive_arm.engine.system` before any step.
 
 Resolution order: the ``extends`` chain (base first, each file deep-merged over it), then
-the ``experiment.*`` and ``actuator`` overrides, then the actuator fragment (its components
-under the scenario's, its connections appended, its ``overrides`` applied), then the
-component overrides. Every problem raises :class:`ScenarioError` naming the file, key,
-component or variable at fault.
+the ``experiment.*``, ``actuator`` and ``sensor`` overrides, then the actuator fragment and
+the sensor fragment (each: its components under the scenario's, its connections appended,
+its ``overrides`` applied), then the component overrides. Every problem raises
+:class:`ScenarioError` naming the file, key, component or variable at fault.
 """
 
 from __future__ import annotations
@@ -24,11 +24,15 @@ from pathlib import Path
 
 SCENARIO_DIR = Path(__file__).parents[1] / "scenarios"
 ACTUATOR_DIR = SCENARIO_DIR / "actuators"
+SENSOR_DIR = SCENARIO_DIR / "sensors"
+FRAGMENT_DIRS = {"actuator": ACTUATOR_DIR, "sensor": SENSOR_DIR}
+"""The kinds of fragment, in merge order: the top-level key that selects one and the folder
+of the shipped ones (a fragment's component of that kind is named as the key)."""
 SCHEMES = ("gauss-seidel", "jacobi")
 # Relative tolerance for "a multiple of the step" (24 / 1e-3 is 23999.999999999996).
 MULTIPLE_RTOL = 1e-9
 
-TOP_KEYS = ("extends", "actuator", "implementation", "fmi_version", "experiment",
+TOP_KEYS = ("extends", "actuator", "sensor", "implementation", "fmi_version", "experiment",
             "components", "connections", "events")
 IMPLEMENTATIONS = ("python", "native")
 """Which build of this repository's models a model identifier names: the pythonfmu FMUs
@@ -44,6 +48,19 @@ FRAGMENT_KEYS = ("description", "components", "connections", "overrides")
 
 class ScenarioError(ValueError):
     """A scenario that cannot be run: the message names the offending thing."""
+
+
+def did_you_mean(word, choices) -> str:
+    """`` (did you mean 'x'?)`` when one of ``choices`` is close to ``word``, else ``""``."""
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _at(origins: dict, address: str, where: str | None) -> str:
+    """``address`` after what set it: its entry of ``origins``, else ``where`` (the
+    scenario's file)."""
+    prefix = origins.get(address, where)
+    return f"{prefix}: {address}" if prefix else address
 
 
 @dataclass(frozen=True)
@@ -111,12 +128,20 @@ class Scenario:
         Sorted by time.
     actuator : str or None
         The actuator fragment that was merged.
+    sensor : str or None
+        The sensor fragment that was merged.
     implementation : {"python", "native"}
         The build of this repository's models that model identifiers name.
     fmi_version : {"2.0", "3.0"}
         The FMI version of those FMUs (3.0: native only).
     source : str or None
         The file the scenario was read from.
+    origins : dict
+        Where the values that are not the source file's were written, so an error about
+        one names what the user typed: address (``components.plant.parameters.m3``,
+        ``experiment.stop_time``, ``events[0].time``: events in :attr:`events`' order) ->
+        ``--set plant.m3=0`` for an override, or the file (a base it ``extends``, an
+        actuator or sensor fragment). See :meth:`at`.
     """
 
     name: str
@@ -135,6 +160,13 @@ class Scenario:
     max_record_mb: float = DEFAULT_MAX_RECORD_MB
     implementation: str = "python"
     fmi_version: str = "2.0"
+    sensor: str | None = None
+    origins: dict = field(default_factory=dict)
+
+    def at(self, address: str) -> str:
+        """How an error names the value at ``address``: after the override or file that
+        set it (:attr:`origins`), else after the scenario's file."""
+        return _at(self.origins, address, self.source)
 
     @property
     def n_steps(self) -> int:
@@ -165,19 +197,23 @@ class Scenario:
                 "events": [{"time": e.time, "set": dict(e.values)} for e in self.events]}
         if self.actuator is not None:
             data["actuator"] = self.actuator
+        if self.sensor is not None:
+            data["sensor"] = self.sensor
         data["implementation"] = self.implementation
         data["fmi_version"] = self.fmi_version
         return data
 
     @classmethod
-    def from_dict(cls, data: dict, source: str | None = None) -> "Scenario":
+    def from_dict(cls, data: dict, source: str | None = None,
+                  origins: dict | None = None) -> "Scenario":
         """Check and build a scenario from a resolved dict (no ``extends``, no fragment:
-        an ``actuator`` key is kept as a label only)."""
+        ``actuator`` and ``sensor`` keys are kept as labels only); ``origins`` as in
+        :attr:`origins` (a scenario's, to keep naming its overrides)."""
         data = copy.deepcopy(data)
         origin = source or "scenario"
         data.pop("extends", None)
         _check_keys(data, TOP_KEYS, origin)
-        return _build(data, origin, source)
+        return _build(data, origin, source, dict(origins or {}))
 
 
 def parse_connection(text: str, where: str = "connection") -> Connection:
@@ -210,8 +246,9 @@ def scenario_path(path_or_name) -> Path:
         if candidate.is_file():
             return candidate.resolve()
     known = sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))
-    raise ScenarioError(f"scenario {str(path_or_name)!r} not found (not a file, and not "
-                        f"one of the shipped scenarios {known})")
+    raise ScenarioError(f"scenario {str(path_or_name)!r} not found"
+                        f"{did_you_mean(path.stem, known)} (not a file, and not one of the "
+                        f"shipped scenarios {known})")
 
 
 def read_toml(path: Path) -> dict:
@@ -229,7 +266,9 @@ def read_toml(path: Path) -> dict:
         raise ScenarioError(f"{path}: malformed TOML: {exc}") from None
 
 
-def _read_chain(path: Path, seen: tuple[Path, ...] = ()) -> dict:
+def _read_chain(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, dict]:
+    """The file merged over its ``extends`` chain, and the origins (see
+    :attr:`Scenario.origins`) of the values the chain gives it."""
     if path in seen:
         chain = " -> ".join(str(p) for p in (*seen, path))
         raise ScenarioError(f"{path}: 'extends' loops back on itself ({chain})")
@@ -239,7 +278,7 @@ def _read_chain(path: Path, seen: tuple[Path, ...] = ()) -> dict:
     _resolve_fmu_paths(data.get("components"), path.parent)
     base_name = data.pop("extends", None)
     if base_name is None:
-        return data
+        return data, {}
     if not isinstance(base_name, str):
         raise ScenarioError(f"{path}: extends = {base_name!r} must be a file name")
     base_path = path.parent / base_name
@@ -249,7 +288,11 @@ def _read_chain(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         except ScenarioError:
             raise ScenarioError(f"{path}: extends = {base_name!r}: no such file next to "
                                 f"it nor in {SCENARIO_DIR}") from None
-    return deep_merge(_read_chain(base_path.resolve(), (*seen, path)), data)
+    base_path = base_path.resolve()
+    base, origins = _read_chain(base_path, (*seen, path))
+    inherited = {address: origins.get(address, str(base_path))
+                 for address, keys in _addresses(base).items() if not _replaces(data, keys)}
+    return deep_merge(base, data), inherited
 
 
 def _resolve_fmu_paths(components, folder: Path) -> None:
@@ -274,132 +317,209 @@ def deep_merge(base: dict, top: dict) -> dict:
     return merged
 
 
+def _addresses(table: dict, prefix: str = "", keys: tuple = ()) -> dict[str, tuple]:
+    """Every value of a scenario table: its address (:attr:`Scenario.origins`) -> its keys
+    in the table (an event's are ``("events",)``: a file's events replace its base's)."""
+    found = {}
+    for key, value in table.items():
+        address, path = f"{prefix}{key}", (*keys, key)
+        if isinstance(value, dict):
+            found.update(_addresses(value, f"{address}.", path))
+        elif path == ("events",) and isinstance(value, list):
+            for i, event in enumerate(value):
+                if isinstance(event, dict):
+                    found.update(dict.fromkeys(_addresses(event, f"events[{i}]."), path))
+        else:
+            found[address] = path
+    return found
+
+
+def _replaces(top: dict, keys: tuple) -> bool:
+    """Whether :func:`deep_merge` of ``top`` over a table replaces its value at ``keys``."""
+    node = top
+    for key in keys:
+        if key not in node:
+            return False
+        node = node[key]
+        if not isinstance(node, dict):
+            return True
+    return True
+
+
 def _check_keys(table, allowed, where: str) -> None:
     if not isinstance(table, dict):
         raise ScenarioError(f"{where}: expected a table, got {table!r}")
     for key in table:
         if key not in allowed:
-            close = difflib.get_close_matches(key, allowed, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ScenarioError(f"{where}: unknown key {key!r}{hint}; allowed: "
-                                f"{', '.join(allowed)}")
+            raise ScenarioError(f"{where}: unknown key {key!r}{did_you_mean(key, allowed)}; "
+                                f"allowed: {', '.join(allowed)}")
 
 
 # -- overrides -----------------------------------------------------------------------------
 
+STRING_KEYS = (*FRAGMENT_DIRS, "implementation", "experiment.name", "experiment.description",
+               "experiment.scheme")
+"""Override keys that take a string (as does ``components.<name>.fmu``): their value is the
+text as typed unless it is a quoted TOML string."""
+
+
+def _takes_string(key: str) -> bool:
+    parts = key.split(".")
+    return key in STRING_KEYS or (len(parts) == 3 and parts[0] == "components"
+                                  and parts[2] == "fmu")
+
+
 def parse_override(text) -> tuple[str, object]:
-    """``"plant.m3=0.7"`` as ``("plant.m3", 0.7)``; the value is a TOML scalar (an
-    unquoted word that is not one is taken as a string, so ``actuator=DCMotor`` works)."""
+    """``"plant.m3=0.7"`` as ``("plant.m3", 0.7)``: the value is a TOML value, or the text as
+    typed where the key takes a string (``components.plant.fmu=my/x.fmu``) or where it is
+    no TOML value (the checks then name it)."""
     if isinstance(text, tuple):
         key, value = text
         return str(key), value
     key, eq, raw = str(text).partition("=")
     key, raw = key.strip(), raw.strip()
     if not (eq and key and raw):
-        raise ScenarioError(f"override {text!r} is not of the form key=value")
+        raise ScenarioError(f"--set {text!r} is not of the form key=value")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
-        if not all(ch.isalnum() or ch in "_-." for ch in raw):
-            raise ScenarioError(f"override {text!r}: value {raw!r} is not a TOML value "
-                                "(quote strings)") from None
+        value = raw
+    if _takes_string(key) and not isinstance(value, str):
         value = raw
     return key, value
 
 
-def _apply_top_override(data: dict, key: str, value) -> bool:
-    """Apply an ``actuator=``, ``experiment.*`` or ``events.*`` override; False if it is
-    not one."""
-    if key in ("actuator", "implementation", "fmi_version"):
+def override_label(override) -> str:
+    """How errors name an override (:attr:`Scenario.origins`): ``--set plant.m3=0`` for a
+    command-line string, ``override plant.m3 = 0`` for a ``(key, value)`` pair."""
+    if isinstance(override, tuple):
+        key, value = override
+        return f"override {key} = {value!r}"
+    return f"--set {str(override).strip()}"
+
+
+def _apply_top_override(data: dict, key: str, value, label: str) -> str | None:
+    """Apply an ``actuator=``, ``sensor=``, ``experiment.*`` or ``events.*`` override; the
+    address it set (:attr:`Scenario.origins`), None if it is not one of those."""
+    if key in (*FRAGMENT_DIRS, "implementation", "fmi_version"):
         data[key] = value
-        return True
+        return key
     head, _, rest = key.partition(".")
     if head == "events":
-        _apply_event_override(data, key, value)
-        return True
+        return _apply_event_override(data, key, value, label)
     if head != "experiment":
-        return False
+        return None
     if rest not in EXPERIMENT_KEYS:
-        _check_keys({rest: None}, EXPERIMENT_KEYS, f"override {key}")
+        _check_keys({rest: None}, EXPERIMENT_KEYS, label)
     data.setdefault("experiment", {})[rest] = value
-    return True
+    return key
 
 
-def _apply_event_override(data: dict, key: str, value) -> None:
+def _apply_event_override(data: dict, key: str, value, label: str) -> str:
     """``events.<i>.time`` or ``events.<i>.<component>.<variable>``: the time of the i-th
     ``[[events]]`` table (file order, from 0), or a value it already sets."""
     index, _, target = key.partition(".")[2].partition(".")
     events = data.get("events", [])
     if not (index.isdigit() and int(index) < len(events) and target):
-        raise ScenarioError(f"override {key}: expected events.<i>.time or "
+        raise ScenarioError(f"{label}: expected events.<i>.time or "
                             f"events.<i>.<component>.<variable> with i < {len(events)} "
                             "(the scenario's [[events]], from 0)")
     event = events[int(index)]
     if target == "time":
         event["time"] = value
-    elif target in event.get("set", {}):
-        event["set"][target] = value
-    else:
-        raise ScenarioError(f"override {key}: events[{index}] (time = {event.get('time')}) "
-                            f"sets {sorted(event.get('set', {}))}, not {target!r}")
+        return f"events[{index}].time"
+    sets = event.get("set", {})
+    if target not in sets:
+        raise ScenarioError(f"{label}: events[{index}] (time = {event.get('time')}) sets "
+                            f"{sorted(sets)}, not {target!r}{did_you_mean(target, sets)}")
+    sets[target] = value
+    return f"events[{index}].set.{target}"
 
 
-def _apply_component_override(data: dict, key: str, value, where: str) -> None:
+def _apply_component_override(data: dict, key: str, value, label: str) -> str:
+    """Apply a component override; the address it set (:attr:`Scenario.origins`)."""
     components = data.get("components", {})
     parts = key.split(".")
     if parts[0] == "components" and len(parts) == 3 and parts[2] in ("fmu", "step_multiple"):
         name, attribute = parts[1], parts[2]
-        if name not in components:
-            raise ScenarioError(f"{where} {key}: unknown component {name!r}; known: "
-                                f"{sorted(components)}")
+        _known_component(name, components, label)
         components[name][attribute] = value
-        return
+        return key
     if parts[0] == "components" and len(parts) == 4 and parts[2] in ("parameters", "start"):
         name, table, variable = parts[1], parts[2], parts[3]
     elif len(parts) == 2:
         name, table, variable = parts[0], None, parts[1]
     else:
-        raise ScenarioError(f"{where} {key}: expected component.variable, "
-                            "experiment.<key>, actuator, or components.<name>.<field>")
-    if name not in components:
-        raise ScenarioError(f"{where} {key}: unknown component {name!r}; known: "
-                            f"{sorted(components)}")
+        raise ScenarioError(f"{label}: expected component.variable, experiment.<key>, "
+                            "actuator, sensor, or components.<name>.<field>")
+    _known_component(name, components, label)
     component = components[name]
     if table is None:
         table = "start" if variable in component.get("start", {}) else "parameters"
     component.setdefault(table, {})[variable] = value
+    return f"components.{name}.{table}.{variable}"
 
 
-# -- the actuator fragment -------------------------------------------------------------------
+def _known_component(name: str, components: dict, label: str) -> None:
+    if name not in components:
+        raise ScenarioError(f"{label}: unknown component {name!r}"
+                            f"{did_you_mean(name, components)}; known: {sorted(components)}")
+
+
+# -- the actuator and sensor fragments -------------------------------------------------------
+
+def fragment_names(kind: str) -> list[str]:
+    """Names of the shipped fragments of a kind of :data:`FRAGMENT_DIRS`."""
+    return sorted(p.stem for p in FRAGMENT_DIRS[kind].glob("*.toml"))
+
 
 def actuator_names() -> list[str]:
     """Names of the shipped actuator fragments."""
-    return sorted(p.stem for p in ACTUATOR_DIR.glob("*.toml"))
+    return fragment_names("actuator")
 
 
-def actuator_fragment(name: str, where: str) -> Path:
-    """The fragment file an ``actuator`` value names.
+def sensor_names() -> list[str]:
+    """Names of the shipped sensor fragments."""
+    return fragment_names("sensor")
 
-    A shipped fragment's name (``dc_motor``), the model identifier of the actuator FMU a
-    shipped fragment uses (``DCMotor``), or the path of a user's own fragment file
-    (``my_motor.toml``: relative to the scenario file's folder, else to the current folder).
+
+def fragment_file(kind: str, name: str, where: str, named: str | None = None) -> Path:
+    """The fragment file an ``actuator`` or ``sensor`` value (``kind``) names.
+
+    A shipped fragment's name (``dc_motor``, ``encoder``), the model identifier of the FMU
+    a shipped fragment's component of that kind uses (``DCMotor``, ``EncoderSensor``), or
+    the path of a user's own fragment file (``my_motor.toml``: relative to the folder of
+    the scenario file ``where``, else to the current folder). Errors are prefixed with
+    ``named``, what set the value (default ``where``).
     """
+    named = named or where
     if not isinstance(name, str) or not name:
-        raise ScenarioError(f"{where}: actuator = {name!r} must be a fragment name")
+        raise ScenarioError(f"{named}: {kind} = {name!r} must be a fragment name")
     if name.endswith(".toml"):
         for path in (Path(where).parent / name, Path(name)):
             if path.is_file():
                 return path
-        raise ScenarioError(f"{where}: actuator fragment file {name!r} not found")
-    path = ACTUATOR_DIR / f"{name}.toml"
+        raise ScenarioError(f"{named}: {kind} fragment file {name!r} not found")
+    folder = FRAGMENT_DIRS[kind]
+    path = folder / f"{name}.toml"
     if path.is_file():
         return path
-    for candidate in sorted(ACTUATOR_DIR.glob("*.toml")):
-        fmu = read_toml(candidate).get("components", {}).get("actuator", {}).get("fmu")
+    identifiers = []
+    for candidate in sorted(folder.glob("*.toml")):
+        fmu = read_toml(candidate).get("components", {}).get(kind, {}).get("fmu")
         if fmu == name:
             return candidate
-    raise ScenarioError(f"{where}: unknown actuator {name!r}; known: {actuator_names()}, "
-                        "their FMUs' model identifiers, or a fragment file path (*.toml)")
+        identifiers.append(fmu)
+    known = fragment_names(kind)
+    raise ScenarioError(f"{named}: unknown {kind} {name!r}"
+                        f"{did_you_mean(name, [*known, *filter(None, identifiers)])}; known: "
+                        f"{known}, their FMUs' model identifiers, or a fragment file path "
+                        "(*.toml)")
+
+
+def actuator_fragment(name: str, where: str) -> Path:
+    """The fragment file an ``actuator`` value names (:func:`fragment_file`)."""
+    return fragment_file("actuator", name, where)
 
 
 def _check_connections_list(data: dict, where: str) -> None:
@@ -409,45 +529,50 @@ def _check_connections_list(data: dict, where: str) -> None:
                             "'a.x -> b.y' strings, e.g. connections = [\"a.x -> b.y\"]")
 
 
-def _merge_actuator(data: dict, name, where: str) -> list[tuple[str, object]]:
-    """Merge the fragment ``name`` into ``data``; returns its overrides."""
-    path = actuator_fragment(name, where)
+def _merge_fragment(data: dict, kind: str, where: str, origins: dict) -> list[tuple]:
+    """Merge the ``kind`` fragment that ``data`` names into it, noting in ``origins`` the
+    values it brings; returns its overrides as ``(key, value, label)``."""
+    path = fragment_file(kind, data[kind], where, origins.get(kind))
     fragment = read_toml(path)
     _check_keys(fragment, FRAGMENT_KEYS, str(path))
     _check_connections_list(fragment, str(path))
+    components = fragment.get("components", {})
     # The scenario's own settings win over the fragment's defaults.
-    data["components"] = deep_merge(fragment.get("components", {}),
-                                    data.get("components", {}))
+    origins.update({address: str(path) for address, keys
+                    in _addresses({"components": components}).items()
+                    if not _replaces(data, keys)})
+    data["components"] = deep_merge(components, data.get("components", {}))
     data["connections"] = [*data.get("connections", []), *fragment.get("connections", [])]
     overrides = fragment.get("overrides", {})
-    _check_table(overrides, f"{path}: overrides")
-    return list(overrides.items())
+    _check_table(overrides, "overrides", lambda address: f"{path}: {address}")
+    return [(key, value, f"{path}: overrides.{key}") for key, value in overrides.items()]
 
 
 # -- checks --------------------------------------------------------------------------------
 
-def _check_table(table, where: str) -> dict:
+def _check_table(table, address: str, at) -> dict:
+    """A table of numbers or booleans at ``address``; ``at(address)`` names a value."""
     if not isinstance(table, dict):
-        raise ScenarioError(f"{where}: expected a table, got {table!r}")
+        raise ScenarioError(f"{at(address)}: expected a table, got {table!r}")
     for key, value in table.items():
         if isinstance(value, bool):
             continue
         if isinstance(value, (int, float)):
             if not math.isfinite(value):
-                raise ScenarioError(f"{where}.{key} = {value!r} is not finite")
+                raise ScenarioError(f"{at(f'{address}.{key}')} = {value!r} is not finite")
             continue
-        raise ScenarioError(f"{where}.{key} = {value!r} is not a number or boolean")
+        raise ScenarioError(f"{at(f'{address}.{key}')} = {value!r} is not a number or "
+                            "boolean")
     return table
 
 
-def _positive(experiment: dict, key: str, where: str, default=None,
-              unit: str = "seconds") -> float:
+def _positive(experiment: dict, key: str, at, default=None, unit: str = "seconds") -> float:
     value = experiment.get(key, default)
     if value is None:
-        raise ScenarioError(f"{where}: experiment.{key} is missing")
+        raise ScenarioError(f"{at(f'experiment.{key}')} is missing")
     if isinstance(value, bool) or not isinstance(value, (int, float)) \
             or not math.isfinite(value) or value <= 0:
-        raise ScenarioError(f"{where}: experiment.{key} = {value!r} must be a positive "
+        raise ScenarioError(f"{at(f'experiment.{key}')} = {value!r} must be a positive "
                             f"number of {unit}")
     return float(value)
 
@@ -457,26 +582,32 @@ def _is_multiple(value: float, step: float) -> bool:
     return n >= 1 and abs(n * step - value) <= MULTIPLE_RTOL * value
 
 
-def _build(data: dict, where: str, source: str | None) -> Scenario:
+def _build(data: dict, where: str, source: str | None, origins: dict) -> Scenario:
+    """The checked scenario of a resolved ``data`` read from ``where``; ``origins`` as in
+    :attr:`Scenario.origins`, events in file order."""
+
+    def at(address):
+        return _at(origins, address, where)
+
     experiment = data.get("experiment")
     if experiment is None:
         raise ScenarioError(f"{where}: no [experiment] table")
     _check_keys(experiment, EXPERIMENT_KEYS, f"{where}: [experiment]")
-    step = _positive(experiment, "step", where)
-    stop_time = _positive(experiment, "stop_time", where)
-    record_interval = _positive(experiment, "record_interval", where, default=step)
-    max_record_mb = _positive(experiment, "max_record_mb", where,
+    step = _positive(experiment, "step", at)
+    stop_time = _positive(experiment, "stop_time", at)
+    record_interval = _positive(experiment, "record_interval", at, default=step)
+    max_record_mb = _positive(experiment, "max_record_mb", at,
                               default=DEFAULT_MAX_RECORD_MB, unit="megabytes")
     if not _is_multiple(stop_time, step):
-        raise ScenarioError(f"{where}: experiment.stop_time = {stop_time!r} is not a "
+        raise ScenarioError(f"{at('experiment.stop_time')} = {stop_time!r} is not a "
                             f"multiple of experiment.step = {step!r}")
     if not _is_multiple(record_interval, step):
-        raise ScenarioError(f"{where}: experiment.record_interval = {record_interval!r} is "
+        raise ScenarioError(f"{at('experiment.record_interval')} = {record_interval!r} is "
                             f"not a multiple of experiment.step = {step!r}")
     scheme = experiment.get("scheme", "gauss-seidel")
     if scheme not in SCHEMES:
-        raise ScenarioError(f"{where}: experiment.scheme = {scheme!r}; expected one of "
-                            f"{SCHEMES}")
+        raise ScenarioError(f"{at('experiment.scheme')} = {scheme!r}; expected one of "
+                            f"{SCHEMES}{did_you_mean(scheme, SCHEMES)}")
 
     raw_components = data.get("components")
     if not raw_components:
@@ -490,19 +621,19 @@ def _build(data: dict, where: str, source: str | None) -> Scenario:
         _check_keys(raw, COMPONENT_KEYS, cwhere)
         fmu = raw.get("fmu")
         if not isinstance(fmu, str) or not fmu:
-            raise ScenarioError(f"{cwhere}: fmu = {fmu!r} must be a model identifier or "
-                                "a path to a .fmu")
+            raise ScenarioError(f"{at(f'components.{name}.fmu')} = {fmu!r} must be a model "
+                                "identifier or a path to a .fmu")
         multiple = raw.get("step_multiple", 1)
+        at_multiple = at(f"components.{name}.step_multiple")
         if isinstance(multiple, bool) or not isinstance(multiple, int) or multiple < 1:
-            raise ScenarioError(f"{cwhere}: step_multiple = {multiple!r} must be an "
-                                "integer >= 1")
+            raise ScenarioError(f"{at_multiple} = {multiple!r} must be an integer >= 1")
         if round(stop_time / step) % multiple:
-            raise ScenarioError(f"{cwhere}: step_multiple = {multiple}: its step "
-                                f"{multiple * step:g} s does not divide stop_time = "
-                                f"{stop_time:g} s (its last step would end after it)")
-        parameters = _check_table(raw.get("parameters", {}),
-                                  f"{where}: components.{name}.parameters")
-        start = _check_table(raw.get("start", {}), f"{where}: components.{name}.start")
+            raise ScenarioError(f"{at_multiple} = {multiple}: its step {multiple * step:g} s "
+                                f"does not divide stop_time = {stop_time:g} s (its last step "
+                                "would end after it)")
+        parameters = _check_table(raw.get("parameters", {}), f"components.{name}.parameters",
+                                  at)
+        start = _check_table(raw.get("start", {}), f"components.{name}.start", at)
         both = sorted(set(parameters) & set(start))
         if both:
             raise ScenarioError(f"{cwhere}: {both} set in both parameters and start")
@@ -510,8 +641,9 @@ def _build(data: dict, where: str, source: str | None) -> Scenario:
 
     def known(component, what):
         if component not in components:
-            raise ScenarioError(f"{where}: {what}: unknown component {component!r}; "
-                                f"known: {list(components)}")
+            raise ScenarioError(f"{what}: unknown component {component!r}"
+                                f"{did_you_mean(component, components)}; known: "
+                                f"{list(components)}")
 
     raw_connections = data.get("connections", [])
     if not isinstance(raw_connections, list):
@@ -519,8 +651,8 @@ def _build(data: dict, where: str, source: str | None) -> Scenario:
     connections, fed_by = [], {}
     for text in raw_connections:
         connection = parse_connection(text, f"{where}: connection")
-        known(connection.source, f"connection {text!r}")
-        known(connection.target, f"connection {text!r}")
+        known(connection.source, f"{where}: connection {text!r}")
+        known(connection.target, f"{where}: connection {text!r}")
         target = (connection.target, connection.target_variable)
         if target in fed_by:
             raise ScenarioError(f"{where}: input {connection.target}."
@@ -532,31 +664,34 @@ def _build(data: dict, where: str, source: str | None) -> Scenario:
 
     order = experiment.get("order", list(components))
     if not isinstance(order, list) or not all(isinstance(n, str) for n in order):
-        raise ScenarioError(f"{where}: experiment.order = {order!r} must be a list of "
+        raise ScenarioError(f"{at('experiment.order')} = {order!r} must be a list of "
                             "component names")
     duplicates = sorted({n for n in order if order.count(n) > 1})
     if duplicates:
-        raise ScenarioError(f"{where}: experiment.order names {duplicates} twice")
+        raise ScenarioError(f"{at('experiment.order')} names {duplicates} twice")
     order = [n for n in order if n in components]
     order += [n for n in components if n not in order]
 
     record = experiment.get("record")
     if record is not None:
+        at_record = at("experiment.record")
         if not isinstance(record, list):
-            raise ScenarioError(f"{where}: experiment.record must be a list of "
-                                "'component.variable' names")
+            raise ScenarioError(f"{at_record} must be a list of 'component.variable' names")
         for name in record:
             if not isinstance(name, str):
-                raise ScenarioError(f"{where}: experiment.record entry {name!r} is not a "
+                raise ScenarioError(f"{at_record} entry {name!r} is not a "
                                     "'component.variable' string")
-            component, _ = _endpoint(name, f"{where}: experiment.record")
-            known(component, f"experiment.record {name!r}")
+            component, _ = _endpoint(name, at_record)
+            known(component, f"{at_record} {name!r}")
         if len(set(record)) != len(record):
-            raise ScenarioError(f"{where}: experiment.record names a signal twice")
+            raise ScenarioError(f"{at_record} names a signal twice")
 
     raw_events = data.get("events", [])
     if not isinstance(raw_events, list):
         raise ScenarioError(f"{where}: events must be an array of [[events]] tables")
+    # The stop time set elsewhere than the events is named beside them.
+    stop_origin = (f" (stop_time from {origins['experiment.stop_time']})"
+                   if "experiment.stop_time" in origins else "")
     events = []
     for i, raw in enumerate(raw_events):
         ewhere = f"{where}: events[{i}]"
@@ -564,55 +699,69 @@ def _build(data: dict, where: str, source: str | None) -> Scenario:
         time = raw.get("time")
         if isinstance(time, bool) or not isinstance(time, (int, float)) \
                 or not (0.0 <= time <= stop_time):
-            raise ScenarioError(f"{ewhere}: time = {time!r} is outside [0, stop_time = "
-                                f"{stop_time!r}]")
+            raise ScenarioError(f"{at(f'events[{i}].time')} = {time!r} is outside [0, "
+                                f"stop_time = {stop_time!r}]{stop_origin}")
         values = raw.get("set")
         if not values:
             raise ScenarioError(f"{ewhere}: 'set' must be a table of "
                                 "\"component.variable\" = value")
-        _check_table(values, f"{ewhere}.set")
+        _check_table(values, f"events[{i}].set", at)
         for endpoint in values:
-            component, variable = _endpoint(endpoint, f"{ewhere}.set")
-            known(component, f"events[{i}] {endpoint!r}")
+            at_value = at(f"events[{i}].set.{endpoint}")
+            component, variable = _endpoint(endpoint, at_value)
+            known(component, at_value)
             if (component, variable) in fed_by:
-                raise ScenarioError(f"{ewhere}: sets {endpoint}, which is connected from "
+                raise ScenarioError(f"{at_value}: sets {endpoint}, which is connected from "
                                     f"{fed_by[component, variable]} (the connection "
                                     "would overwrite it)")
         events.append(Event(float(time), dict(values)))
-    events.sort(key=lambda e: e.time)
+    order_of_events = sorted(range(len(events)), key=lambda i: events[i].time)
+    events = [events[i] for i in order_of_events]
+    origins = _events_renumbered(origins, order_of_events)
 
     name = experiment.get("name") or (Path(source).stem if source else "scenario")
     description = experiment.get("description", "")
     if not isinstance(name, str) or not isinstance(description, str):
         raise ScenarioError(f"{where}: experiment.name and description must be strings")
     if any(ch in name for ch in "/\\") or name.startswith("."):
-        raise ScenarioError(f"{where}: experiment.name = {name!r} must be usable as a "
+        raise ScenarioError(f"{at('experiment.name')} = {name!r} must be usable as a "
                             "folder name")
-    actuator = data.get("actuator")
-    implementation, fmi_version = _implementation(data, where)
+    actuator, sensor = data.get("actuator"), data.get("sensor")
+    implementation, fmi_version = _implementation(data, at)
     return Scenario(name=name, description=description, stop_time=stop_time, step=step,
                     scheme=scheme, order=order, record_interval=record_interval,
                     max_record_mb=max_record_mb,
                     record=None if record is None else list(record),
                     components=components, connections=connections, events=events,
                     actuator=actuator, source=source, implementation=implementation,
-                    fmi_version=fmi_version)
+                    fmi_version=fmi_version, sensor=sensor, origins=origins)
 
 
-def _implementation(data: dict, where: str) -> tuple[str, str]:
+def _events_renumbered(origins: dict, order: list[int]) -> dict:
+    """``origins`` with the events' addresses moved from file order to time order
+    (``order[new] = old``)."""
+    position = {f"events[{old}]": f"events[{new}]" for new, old in enumerate(order)}
+    renumbered = {}
+    for address, origin in origins.items():
+        head, dot, rest = address.partition(".")
+        renumbered[f"{position.get(head, head)}{dot}{rest}"] = origin
+    return renumbered
+
+
+def _implementation(data: dict, at) -> tuple[str, str]:
     implementation = data.get("implementation", "python")
     if implementation not in IMPLEMENTATIONS:
-        raise ScenarioError(f"{where}: implementation = {implementation!r} must be one of "
+        raise ScenarioError(f"{at('implementation')} = {implementation!r} must be one of "
                             f"{', '.join(IMPLEMENTATIONS)}")
     version = data.get("fmi_version", "2.0")
-    # `--set fmi_version=3.0` arrives as the float 3.0.
+    # `fmi_version = 3.0` (in a file or a --set) is the float 3.0.
     if isinstance(version, (int, float)) and not isinstance(version, bool):
         version = f"{float(version):.1f}"
     if version not in FMI_VERSIONS:
-        raise ScenarioError(f"{where}: fmi_version = {data.get('fmi_version')!r} must be one "
+        raise ScenarioError(f"{at('fmi_version')} = {data.get('fmi_version')!r} must be one "
                             f"of {', '.join(FMI_VERSIONS)}")
     if version == "3.0" and implementation != "native":
-        raise ScenarioError(f"{where}: fmi_version = 3.0 needs implementation = \"native\" "
+        raise ScenarioError(f"{at('fmi_version')} = 3.0 needs implementation = \"native\" "
                             "(the Python FMUs are FMI 2.0)")
     return implementation, version
 
@@ -633,30 +782,35 @@ def load_scenario(path_or_name, overrides=()) -> Scenario:
         A TOML file, or the name of a scenario in ``orchestration/scenarios/``.
     overrides : iterable
         ``"key=value"`` strings (or ``(key, value)`` pairs): ``component.variable``
-        (a parameter or input start value), ``experiment.<key>``, ``actuator``,
+        (a parameter or input start value), ``experiment.<key>``, ``actuator``, ``sensor``,
         ``components.<name>.{fmu,step_multiple}``, or ``events.<i>.time`` /
         ``events.<i>.<component>.<variable>`` (the i-th ``[[events]]``, from 0).
 
     Returns
     -------
     Scenario
+        Its :attr:`~Scenario.origins` name each override as :func:`override_label` does.
 
     Raises
     ------
     ScenarioError
-        Naming the file, key, component or variable at fault.
+        Naming the override, file, key, component or variable at fault.
     """
     path = scenario_path(path_or_name)
-    data = _read_chain(path)
-    parsed = [parse_override(o) for o in overrides]
+    data, origins = _read_chain(path)
     component_overrides = []
-    for key, value in parsed:
-        if not _apply_top_override(data, key, value):
-            component_overrides.append((key, value))
-    actuator = data.get("actuator")
-    if actuator is not None:
-        for key, value in _merge_actuator(data, actuator, str(path)):
-            _apply_component_override(data, key, value, f"actuator {actuator!r} override")
-    for key, value in component_overrides:
-        _apply_component_override(data, key, value, "override")
-    return _build(data, str(path), str(path))
+    for override in overrides:
+        key, value = parse_override(override)
+        label = override_label(override)
+        address = _apply_top_override(data, key, value, label)
+        if address is None:
+            component_overrides.append((key, value, label))
+        else:
+            origins[address] = label
+    for kind in FRAGMENT_DIRS:
+        if data.get(kind) is not None:
+            for key, value, label in _merge_fragment(data, kind, str(path), origins):
+                origins[_apply_component_override(data, key, value, label)] = label
+    for key, value, label in component_overrides:
+        origins[_apply_component_override(data, key, value, label)] = label
+    return _build(data, str(path), str(path), origins)

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from passive_arm.engine.fmi import exclusive_minima, model_description, unit_of
-from passive_arm.engine.scenario import Scenario, ScenarioError
+from passive_arm.engine.scenario import Scenario, ScenarioError, did_you_mean
 
 SETTABLE = ("parameter", "input")
 VALUE_TYPES = ("Real", "Integer", "Boolean")
@@ -55,15 +55,18 @@ def resolve_fmus(scenario: Scenario, fmu_dir, build: bool = True) -> dict[str, P
         if not path.is_file():
             available = sorted(p.stem for p in folder.glob("*.fmu")) \
                 if folder.is_dir() else []
-            raise ScenarioError(f"component {name}: FMU {component.fmu!r} not found "
-                                f"({path}); FMUs in {folder}: {available}")
+            raise ScenarioError(f"{scenario.at(f'components.{name}.fmu')}: FMU "
+                                f"{component.fmu!r} not found ({path})"
+                                f"{did_you_mean(component.fmu, available)}; FMUs in "
+                                f"{folder}: {available}")
         paths[name] = path
     return paths
 
 
 def _variable(variables: dict, component: str, name: str, what: str):
     if name not in variables[component]:
-        raise ScenarioError(f"{what}: component {component} has no variable {name!r}")
+        raise ScenarioError(f"{what}: component {component} has no variable {name!r}"
+                            f"{did_you_mean(name, variables[component])}")
     return variables[component][name]
 
 
@@ -130,7 +133,7 @@ def check_against_fmus(scenario: Scenario, paths: dict[str, Path]) -> dict[str, 
     for name, component in scenario.components.items():
         for table in ("parameters", "start"):
             for var_name, value in getattr(component, table).items():
-                where = f"components.{name}.{table}.{var_name}"
+                where = scenario.at(f"components.{name}.{table}.{var_name}")
                 variable = _variable(variables, name, var_name, where)
                 if variable.causality not in SETTABLE:
                     raise ScenarioError(f"{where}: {var_name} is an {variable.causality}, "
@@ -155,10 +158,11 @@ def check_against_fmus(scenario: Scenario, paths: dict[str, Path]) -> dict[str, 
         if source.type != "Real" or target.type != "Real":
             raise ScenarioError(f"{where}: only Real variables can be connected "
                                 f"({source.type} -> {target.type})")
-    for event in scenario.events:
+    for i, event in enumerate(scenario.events):
         for endpoint, value in event.values.items():
             component, _, var_name = endpoint.partition(".")
-            where = f"event at t = {event.time} s: {endpoint}"
+            where = (f"{scenario.at(f'events[{i}].set.{endpoint}')} "
+                     f"(event at t = {event.time:g} s)")
             variable = _variable(variables, component, var_name, where)
             if variable.causality != "input":
                 raise ScenarioError(f"{where}: {var_name} is an {variable.causality}; events "
@@ -166,10 +170,10 @@ def check_against_fmus(scenario: Scenario, paths: dict[str, Path]) -> dict[str, 
             _check_value(variable, value, where, exclusive[component])
     for endpoint in scenario.record or ():
         component, _, var_name = endpoint.partition(".")
-        variable = _variable(variables, component, var_name, f"experiment.record {endpoint}")
+        where = f"{scenario.at('experiment.record')} {endpoint!r}"
+        variable = _variable(variables, component, var_name, where)
         if variable.type not in VALUE_TYPES:
-            raise ScenarioError(f"experiment.record {endpoint}: a {variable.type} variable "
-                                "cannot be recorded")
+            raise ScenarioError(f"{where}: a {variable.type} variable cannot be recorded")
     return variables
 
 

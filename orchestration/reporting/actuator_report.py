@@ -23,8 +23,11 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from passive_arm.engine.results import write_whole
-from passive_arm.reporting.metrics import HF_CUTOFF_HZ, high_frequency_share, total_variation
-from passive_arm.reporting.plots import save_figure
+from passive_arm.reporting.metrics import (HF_CUTOFF_HZ, VERDICT_RULE, high_frequency_share,
+                                           total_variation)
+from passive_arm.reporting.plots import (TITLE_FONTSIZE, error_name, event_labels,
+                                         layer_by_variation, mark_events, save_figure,
+                                         wrap_title)
 from passive_arm.reporting.report import CHATTER_HF_SHARE_MAX, after_last_event, fmt
 
 FIGSIZE_IN = (8.0, 7.5)
@@ -112,31 +115,51 @@ def actuator_numbers(result) -> dict:
     return numbers
 
 
-def write_comparison_figure(runs: list[ActuatorRun], path: Path, window=None) -> Path:
+def write_comparison_figure(runs: list[ActuatorRun], path: Path, colours: dict,
+                            window=None) -> Path:
     """Tracking error, applied torque, current and voltage of one controller's runs,
-    one line per actuator; ``window`` = (start, end) s zooms in."""
+    one line per actuator.
+
+    Parameters
+    ----------
+    runs : list of ActuatorRun
+    path : Path
+    colours : dict
+        Actuator -> colour (:func:`~passive_arm.reporting.plots.run_colours` of every
+        actuator of the study), the same in every panel and figure.
+    window : tuple of float, optional
+        (start, end) s to zoom in to.
+    """
     fig = Figure(figsize=FIGSIZE_IN, layout="constrained")
     axes = fig.subplots(4, 1, sharex=True)
-    rows = (("tracking error e (rad)", "controller.e"),
+    scenario = runs[0].result.scenario
+    rows = ((f"tracking error {error_name(scenario)} (rad)", "controller.e"),
             ("torque applied to joint 1 (N·m)", None),
             ("motor current (A)", "actuator.current"),
             ("motor voltage (V)", "actuator.voltage"))
     for ax, (label, signal) in zip(axes, rows):
         ax.set_ylabel(label, fontsize=8)
         ax.grid(True, alpha=0.3)
+        lines = []
         for run in runs:
             s, time = run.result.signals, np.asarray(run.result.time)
             name = signal or ("actuator.tau" if "actuator.tau" in s else "controller.tau1_cmd")
             if name not in s or (signal and not np.any(s[name])):
                 continue
             mask = slice(None) if window is None else (time >= window[0]) & (time <= window[1])
-            ax.plot(time[mask], np.asarray(s[name])[mask], linewidth=0.8,
-                    label=run.actuator, drawstyle="steps-pre" if window else "default")
-        if ax.lines:
+            y = np.asarray(s[name])[mask]
+            line, = ax.plot(time[mask], y, linewidth=0.8, color=colours[run.actuator],
+                            label=run.actuator, drawstyle="steps-pre" if window else "default")
+            lines.append((total_variation(y), line))
+        layer_by_variation(lines)
+        if window is None:
+            mark_events(ax, event_labels(runs[0].result), named=ax is axes[0])
+        if lines:
             ax.legend(fontsize=7, loc="upper right")
     axes[-1].set_xlabel("time (s)")
     span = "" if window is None else f", {window[0]:g}-{window[1]:g} s"
-    axes[0].set_title(f"{runs[0].controller} with each actuator{span}", fontsize=10)
+    axes[0].set_title(wrap_title(f"{runs[0].controller} with each actuator{span}",
+                                 FIGSIZE_IN[0]), fontsize=TITLE_FONTSIZE)
     return save_figure(fig, path)
 
 
@@ -152,7 +175,7 @@ def metrics_rows(runs: list[ActuatorRun]) -> list[list[str]]:
         whole, n = run.metrics["windows"]["whole"], run.numbers
         after = after_last_event(run.metrics)
         actuator = run.actuator + (f" ({run.variant})" if run.variant else "")
-        rows.append([run.controller, actuator, run.status, fmt(whole["rms_error"]),
+        rows.append([run.controller, actuator, run.metrics["verdict"], fmt(whole["rms_error"]),
                      fmt(after["max_abs_error"]), fmt(whole["settling_time"], 3),
                      fmt(n["tau_max"], 3), fmt(n["tau_rms"], 3), fmt(n["tau_tv"], 4),
                      fmt(n["tau_hf_share"], 3), fmt(n["tau_peak_hz"], 4),
@@ -162,7 +185,7 @@ def metrics_rows(runs: list[ActuatorRun]) -> list[list[str]]:
     return rows
 
 
-METRICS_HEADER = ["controller", "actuator", "status", "rms e (rad)",
+METRICS_HEADER = ["controller", "actuator", "verdict", "rms e (rad)",
                   "max abs e after payload (rad)", "settling (s)", "max abs tau (N·m)",
                   "rms tau (N·m)", "TV tau (N·m)", "tau HF share", "tau peak >10 Hz (Hz)",
                   "max abs i (A)",
@@ -235,10 +258,11 @@ def write_report(out_dir: Path, runs: list[ActuatorRun], loop, figures: list[str
              "actuator fragment of each row (`--set actuator=<name>`).", "",
              description.strip(), "",
              "## Metrics", "",
-             "e = q3 - q_ref; tau is the torque applied to joint 1 (the actuator's output, "
-             "or the command without an actuator FMU); HF share: power above "
-             f"{HF_CUTOFF_HZ:g} Hz; E drawn = ∫ max(P, 0) dt, E net = ∫ P dt (electrical, "
-             "mechanical for direct/ideal).", "",
+             f"{runs[0].metrics['definitions']['error']}; tau is the torque applied to "
+             "joint 1 (the actuator's output, or the command without an actuator FMU); HF "
+             f"share: power above {HF_CUTOFF_HZ:g} Hz; E drawn = ∫ max(P, 0) dt, E net = "
+             "∫ P dt (electrical, mechanical for direct/ideal). Verdict: "
+             f"{VERDICT_RULE}.", "",
              *_table(METRICS_HEADER, metrics_rows(runs)),
              "## Findings (computed)", "", *findings(runs, supply_voltage), ""]
     failed = [r for r in runs if r.status != "ok"]
@@ -258,5 +282,10 @@ def write_report(out_dir: Path, runs: list[ActuatorRun], loop, figures: list[str
                             fmt(loop.crossover / (2 * math.pi), 4), fmt(loop.phase_margin, 4),
                             fmt(loop.gain_margin, 4),
                             fmt(loop.phase_crossover / (2 * math.pi), 4)]])]
-    lines += ["## Figures", "", *(f"![{f}]({f})" for f in figures), ""]
+    lines += ["## Figures", "",
+              "Not figures of the paper. Each actuator keeps one colour in every panel and "
+              "figure; a dashed vertical line marks an event of the scenario (named in the "
+              "top panel's legend); where torques chatter, the most varying trace is drawn "
+              "underneath and the zoomed figure shows each.", "",
+              *(f"![{f}]({f})" for f in figures), ""]
     return write_whole(out_dir / "report.md", "\n".join(lines))

@@ -5,7 +5,8 @@ simulated second (real time), drawn with matplotlib's object API and written by
 ``PillowWriter``. Joint 1 (actuated) is a black square; the brakes at joints 2 and 3 are
 filled circles when engaged and hollow when released (from the controller's brake
 commands); the tip marker's area grows with the tip mass (end-effector plus payload, from
-the scenario's start values and events).
+the scenario's start values and events). Each frame names the joint controlled then, which
+the point-to-point supervisor changes (:func:`~passive_arm.reporting.metrics.controlled_segments`).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from passive_arm.plant.arm import ArmParameters, joint_positions
-from passive_arm.reporting.metrics import controlled_joint
+from passive_arm.reporting.metrics import controlled_segments
 
 FPS = 15
 FIGSIZE_IN = (4.6, 4.6)
@@ -61,6 +62,15 @@ def tip_mass(scenario: dict, time) -> np.ndarray:
         if "plant.payload_mass" in event["set"]:
             payload[np.asarray(time) >= event["time"]] = float(event["set"]["plant.payload_mass"])
     return m3 + payload
+
+
+def joint_at(times, segments) -> list:
+    """The joint controlled at each of ``times``, from ``(start, end, joint)`` stretches
+    that tile the run (a time on a switch belongs to the stretch it starts)."""
+    starts = np.array([start for start, _end, _joint in segments])
+    index = np.clip(np.searchsorted(starts, np.asarray(times, float), side="right") - 1,
+                    0, len(segments) - 1)
+    return [segments[i][2] for i in index]
 
 
 def frame_indices(time, fps=FPS) -> np.ndarray:
@@ -119,7 +129,7 @@ def write_animation(result, path, label: str = "", fps: int = FPS) -> Path:
     moving = {j: (np.abs(np.asarray(sig[f"plant.qd{j}"], float)[idx]) > SLIP_SPEED
                   if f"plant.qd{j}" in sig else np.zeros(idx.size, bool)) for j in (2, 3)}
     mass = tip_mass(scenario, time[idx])
-    joint = controlled_joint(scenario)
+    joints = joint_at(time[idx], controlled_segments(time, sig, scenario))
 
     # A fixed layout: a layout engine would re-run on every frame.
     fig = Figure(figsize=FIGSIZE_IN, dpi=DPI)
@@ -140,8 +150,7 @@ def write_animation(result, path, label: str = "", fps: int = FPS) -> Path:
     trail, = ax.plot([], [], "-", color="tab:green", linewidth=0.6, alpha=0.5)
     text = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", fontsize=8,
                    family="monospace")
-    ax.set_title(f"{label} (link {joint} controlled)" if label else
-                 f"link {joint} controlled", fontsize=9)
+    ax.set_title(label, fontsize=9)
     artists = [links, *brake_markers.values(), tip, trail, text]
     for artist in artists:
         artist.set_animated(True)
@@ -167,8 +176,9 @@ def write_animation(result, path, label: str = "", fps: int = FPS) -> Path:
             tip.set_sizes([60.0 * mass[k]])
             start = max(0, k - 3 * fps)
             trail.set_data(points[start:k + 1, 3, 0], points[start:k + 1, 3, 1])
+            controlled = f"joint {joints[k]}" if joints[k] else "joint not recorded"
             text.set_text(f"t = {time[idx[k]]:5.2f} s  tip {mass[k]:.2f} kg\n"
-                          + "  ".join(states))
+                          + "  ".join(states) + f"\n{controlled} controlled")
             writer.grab_blitted(fig.canvas, background, artists)
     partial.replace(path)
     return path

@@ -15,6 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from passive_arm.controller.digital import PARAMETERS as CONTROLLER_PARAMETERS
+from passive_arm.controller.sliding import LAW, LAWS
+from passive_arm.reporting.metrics import FINAL_WINDOW_S, VERDICT_RULE
+
 REPRODUCED = "REPRODUCED"
 NOT_REPRODUCED = "NOT REPRODUCED"
 
@@ -24,6 +28,48 @@ CHATTER_TV_RATIO_MAX = 0.1
 """Largest ratio tv_u(AFSC) / tv_u(CSMC) for "chattering eliminated"."""
 PAYLOAD_PEAK_ERROR_MAX_RAD = 0.1
 """Largest |e| after the payload change for "robust" (a tenth of the 1 rad initial error)."""
+
+CONTROLLER_FMU = "SlidingController"
+CHOICE_NAMES = {CONTROLLER_FMU: {
+    p.name: (p, tuple(law.label for law in LAWS) if p is LAW else p.choices)
+    for p in CONTROLLER_PARAMETERS if p.choices is not None}}
+"""FMU -> enumerated parameter -> (its declaration, the meaning of each allowed value; a
+law by its name in reports)."""
+
+PAPER_FIGURES = {
+    5: ("csmc", "tracking", "Dynamic tracking of joint 3 by CSMC with payload change at "
+        "time = 12 sec and unstructured uncertainty"),
+    6: ("csmc", "torque", "Input torque for dynamic tracking of joint 3 by CSMC with payload "
+        "change and unstructured uncertainty"),
+    7: ("csmc", "sliding_surface", "Sliding surface for dynamic tracking of joint 3 by CSMC "
+        "with payload change and unstructured uncertainty"),
+    8: ("csmc", "tracking_error", "Tracking error for dynamic tracking of joint 3 by CSMC "
+        "with payload change and unstructured uncertainty"),
+    9: ("afsc", "tracking", "Dynamic tracking of joint 3 by ASFC with payload change at "
+        "time = 12 sec and unstructured uncertainty"),
+    10: ("afsc", "theta", "Parameter vector update for dynamic tracking of joint 3 by ASFC "
+         "with payload change and unstructured uncertainty"),
+    11: ("afsc", "torque", "Input torque for dynamic tracking of joint 3 by ASFC with "
+         "payload change and unstructured uncertainty"),
+    12: ("afsc", "sliding_surface", "Sliding surface for dynamic tracking of joint 3 by ASFC "
+         "with payload change and unstructured uncertainty"),
+    13: ("afsc", "tracking_error", "Tracking error for dynamic tracking of joint 3 by ASFC "
+         "with payload change and unstructured uncertainty"),
+}
+"""Paper figure number -> (role of the run it shows, figure file stem, the paper's caption)."""
+OVERLAY_PREFIX = "overlay_"
+"""File name prefix of the figures overlaying every run."""
+OWN_CAPTIONS = {
+    "abs_error_log": "Not in the paper: |e| of paper figs 8 and 13 on a log scale, where "
+                     "an error of 1e-4 rad shows beside one of 0.1 rad.",
+    "torque_zoom": "Not in the paper: a short stretch of the torques of paper figs 6 and "
+                   "11, where single controller samples, and chattering, show.",
+    "joint1": "Not in the paper, which never shows joint 1: the internal dynamics.",
+    "internal_joints": "Not in the paper: the joints not tracked (joint 1: the internal "
+                       "dynamics; a braked joint's motion is its slip).",
+    "brakes": "Not in the paper: the brake commands.",
+}
+"""Captions of the figures (by file stem, overlay prefix removed) no paper figure shows."""
 
 
 @dataclass
@@ -242,7 +288,7 @@ def judge_claims(afsc: RunEntry | dict, csmc: RunEntry | dict,
 
 
 METRIC_COLUMNS = (
-    ("status", None, "status"),
+    ("verdict", None, "verdict"),
     ("rms e (rad)", "whole", "rms_error"),
     ("rms e after (rad)", "after", "rms_error"),
     ("max abs e after (rad)", "after", "max_abs_error"),
@@ -254,6 +300,8 @@ METRIC_COLUMNS = (
     ("rms u (N·m)", "whole", "rms_u"),
     ("u power > cut-off", "whole", "hf_share_u"),
     ("q1 drift (rad)", None, "q1_drift"),
+    (f"max abs e last {FINAL_WINDOW_S:g} s (rad)", None, "final_abs_error"),
+    ("u at limit", None, "torque_limit_share"),
 )
 
 
@@ -262,7 +310,7 @@ def metrics_row(entry: RunEntry) -> list[str]:
     cells = [entry.label]
     for _title, window, key in METRIC_COLUMNS:
         if window is None:
-            value = entry.status if key == "status" else entry.metrics.get(key)
+            value = entry.metrics.get(key)
         else:
             w = whole(entry.metrics) if window == "whole" else after_last_event(entry.metrics)
             value = w[key]
@@ -298,6 +346,19 @@ def _parameters(entry: RunEntry, component: str) -> dict:
     return entry.scenario.get("components", {}).get(component, {}).get("parameters", {})
 
 
+def parameter_text(entry: RunEntry, component: str, key: str) -> str:
+    """A parameter's value as the report shows it: an enumeration by its meaning and code
+    (``law`` 2 as "AFSC (2)", :data:`CHOICE_NAMES`), a number by :func:`fmt`."""
+    value = _parameters(entry, component)[key]
+    fmu = entry.scenario.get("components", {}).get(component, {}).get("fmu")
+    enumeration = CHOICE_NAMES.get(fmu, {}).get(key)
+    if enumeration is None:
+        return fmt(value, 8)
+    declared, meanings = enumeration
+    code = declared.check(value)
+    return f"{meanings[declared.allowed.index(code)]} ({code})"
+
+
 def parameter_lines(entries: list[RunEntry], component: str) -> list[str]:
     """A component's parameters: those shared by every run on one line, a table of the
     ones that differ (``(default)`` where a run leaves the FMU's default)."""
@@ -309,11 +370,11 @@ def parameter_lines(entries: list[RunEntry], component: str) -> list[str]:
         values = [_parameters(e, component).get(key) for e in entries]
         (shared if all(v == values[0] and v is not None for v in values)
          else differing).append(key)
-    first = _parameters(entries[0], component)
     lines = [f"{component} parameters" + (" (all runs)" if len(entries) > 1 else "")
-             + ": " + ", ".join(f"{k} = {fmt(first[k], 8)}" for k in shared), ""]
+             + ": " + ", ".join(f"{k} = {parameter_text(entries[0], component, k)}"
+                                for k in shared), ""]
     if differing:
-        rows = [[key] + [fmt(_parameters(e, component)[key], 8)
+        rows = [[key] + [parameter_text(e, component, key)
                          if key in _parameters(e, component) else "(default)"
                          for e in entries] for key in differing]
         lines += _table([f"{component} parameter"] + [e.label for e in entries], rows)
@@ -321,16 +382,67 @@ def parameter_lines(entries: list[RunEntry], component: str) -> list[str]:
     return lines
 
 
-def _figure_block(title: str, figures: list[str]) -> list[str]:
+def figure_caption(role: str, figure: str) -> str:
+    """Which paper figure (:data:`PAPER_FIGURES`) a figure of a run in ``role`` stands for,
+    or what it shows that the paper does not.
+
+    Parameters
+    ----------
+    role : str
+        A run's role (:class:`RunEntry`), or ``"overlay"`` for a figure of every run.
+    figure : str
+        The figure's file (its stem names the quantity).
+    """
+    quantity = Path(figure).stem.removeprefix(OVERLAY_PREFIX)
+    shown = {r: n for n, (r, q, _caption) in PAPER_FIGURES.items() if q == quantity}
+    if not shown:
+        return OWN_CAPTIONS.get(quantity, "Not in the paper.")
+    both = " and ".join(f"{n} ({r.upper()})" for r, n in shown.items())
+    if role == "overlay":
+        return f"Paper figs {both} on one axis, with every run of the table."
+    if role in shown:
+        return f'Paper fig. {shown[role]}: "{PAPER_FIGURES[shown[role]][2]}."'
+    if role == "afsc_tuned" and "afsc" in shown:
+        return (f"The quantity of paper fig. {shown['afsc']} (AFSC), with the tuned set, "
+                "which the paper does not use.")
+    if role == "boundary_layer":
+        return (f"Not in the paper, which simulates no boundary layer: the quantity of "
+                f"paper figs {both}.")
+    return f"Beyond the paper, in the form of paper figs {both}."
+
+
+def _figure_block(title: str, figures: list[str], role: str,
+                  notes: dict | None = None) -> list[str]:
+    """A run's figures, each with its caption (:func:`figure_caption`) and, from
+    ``notes`` (figure -> text), what its numbers say about it."""
     lines = [f"**{title}**", ""]
-    lines += [f"![{Path(f).stem}]({f})" for f in figures]
-    return lines + [""]
+    for f in figures:
+        note = (notes or {}).get(f)
+        lines += [f"![{Path(f).stem}]({f})", "",
+                  f"*{figure_caption(role, f)}*" + (f" {note}" if note else ""), ""]
+    return lines
+
+
+def _torque_overlay_notes(entries: list[RunEntry], overlay_figures) -> dict:
+    """Where the torque overlay is, which runs chatter (their band would hide the smooth
+    torques) and where to see each trace."""
+    chattering = [e.label for e in entries
+                  if (whole(e.metrics)["hf_share_u"] or 0.0) > CHATTER_HF_SHARE_MAX]
+    torque = [f for f in overlay_figures if Path(f).stem == f"{OVERLAY_PREFIX}torque"]
+    zoom = [f for f in overlay_figures if Path(f).stem == f"{OVERLAY_PREFIX}torque_zoom"]
+    if not (chattering and torque):
+        return {}
+    return {torque[0]: f"The torque of {', '.join(chattering)} chatters (power share above "
+                       f"the cut-off > {CHATTER_HF_SHARE_MAX:g}): its band covers the "
+                       "smooth torques' range, so it is drawn underneath them"
+                       + (f"; the zoom `{zoom[0]}` below shows each trace apart." if zoom
+                          else ".")}
 
 
 def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = (),
                  extras: list[RunEntry] = (), extra_findings: dict | None = None,
                  title: str = "Paper reproduction", preamble: list[str] = (),
-                 scenario_description: str | None = None) -> Path:
+                 scenario_description: str | None = None, sensing: list[str] = ()) -> Path:
     """Write ``report.md`` and ``claims.json`` (the verdicts per AFSC run, for scripts)
     into ``out_dir``, each whole, then renamed.
 
@@ -351,6 +463,9 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
         Lines placed under the title (generation details).
     scenario_description : str, optional
         The common scenario's description (default: the first run's).
+    sensing : list of str
+        The claims under realistic sensing, one line per claim (their own section after
+        the claims table; none when empty).
 
     Returns
     -------
@@ -385,7 +500,8 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
               f"{fmt(defs.get('settling_min_dwell_s'))} s inside the band before the "
               f"window's end; `never` = not settled. Torque power cut-off "
               f"{fmt(defs.get('hf_cutoff_hz'))} Hz ({defs.get('hf_share_u', '')}). tv_u: "
-              f"{defs.get('tv_u', '')}.", ""]
+              f"{defs.get('tv_u', '')}. u at limit: {defs.get('torque_limit_share', '')}. "
+              f"Verdict: {VERDICT_RULE}.", ""]
     lines += metrics_table(entries) + [""]
     failed = [e for e in entries if e.status != "ok"]
     for e in failed:
@@ -406,9 +522,18 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
                          + (f" ({', '.join(held)})" if held else ""))
         lines.append("")
         lines += claims_table(csmc, afsc_runs) + [""]
+        if sensing:
+            lines += ["### Under realistic sensing", "", *sensing, ""]
     if extras:
         lines += ["## Beyond the paper", ""]
         lines += metrics_table(list(extras)) + [""]
+        paper_definitions = entries[0].metrics.get("definitions", {})
+        for e in extras:
+            definitions = e.metrics.get("definitions", {})
+            lines += [f"- {e.label}: {key}: {definitions[key]}"
+                      for key in ("error", "settling_time")
+                      if definitions.get(key) != paper_definitions.get(key)]
+        lines.append("")
         for e in extras:
             desc = e.scenario.get("experiment", {}).get("description", "").strip()
             lines += [f"### {e.label}", "", desc, ""]
@@ -417,12 +542,19 @@ def write_report(out_dir, entries: list[RunEntry], overlay_figures: list[str] = 
                           f"`{e.error.strip().splitlines()[0]}`", ""]
             for finding in (extra_findings or {}).get(e.label, []):
                 lines.append(f"- {finding}")
-            lines += [""] + _figure_block(e.label, e.figures)
+            lines += [""] + _figure_block(e.label, e.figures, e.role)
     lines += ["## Figures", ""]
+    if base.get("events"):
+        lines += ["Dashed vertical lines mark the scenario's events, named in each figure's "
+                  "legend: " + "; ".join(
+                      f"t = {fmt(ev['time'])} s: "
+                      + ", ".join(f"{k} = {fmt(v)}" for k, v in ev["set"].items())
+                      for ev in base["events"]) + ".", ""]
     if overlay_figures:
-        lines += _figure_block("All controllers on one axis", list(overlay_figures))
+        lines += _figure_block("All controllers on one axis", list(overlay_figures),
+                               "overlay", _torque_overlay_notes(entries, overlay_figures))
     for e in entries:
-        lines += _figure_block(e.label, e.figures)
+        lines += _figure_block(e.label, e.figures, e.role)
     if csmc is not None:
         claims = {a.label: judge_claims(a, csmc) for a in afsc_runs}
         partial = out_dir / ".claims.json.partial"

@@ -12,7 +12,6 @@ each change one thing, to show what causes a cost.
 from __future__ import annotations
 
 import math
-import time as wall_clock
 from pathlib import Path
 
 from fmpy import read_model_description
@@ -22,6 +21,8 @@ from passive_arm.engine.scenario import actuator_names
 from passive_arm.fmus.build import build_all
 from passive_arm.reporting.actuator_report import (ActuatorRun, actuator_numbers,
                                                    write_comparison_figure, write_report)
+from passive_arm.reporting.metrics import verdict
+from passive_arm.reporting.plots import run_colours
 from passive_arm.studies.paper import load
 from passive_arm.studies.pipeline import METRICS, RESULTS, run_to_folder
 
@@ -73,6 +74,11 @@ def run_one(controller: str, scenario_name: str, actuator: str, out_dir: Path,
                        result.error or "", run.metrics, numbers, result)
 
 
+def _verdict(run: ActuatorRun) -> str:
+    """The run's verdict (from its status alone when its metrics could not be computed)."""
+    return run.metrics["verdict"] if run.metrics else verdict({"status": run.status})
+
+
 def run_actuators(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False, log=None,
                   actuators=None, variants=VARIANTS) -> Path:
     """Every controller with every actuator (default: every shipped actuator fragment), and
@@ -81,7 +87,6 @@ def run_actuators(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False
     out_dir, fmu_dir = Path(out_dir), Path(fmu_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     build_all(fmu_dir)
-    started = wall_clock.perf_counter()
     runs = []
     for controller, scenario_name in CONTROLLERS:
         for actuator in actuators:
@@ -89,14 +94,16 @@ def run_actuators(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False
                           stop_time, progress)
             runs.append(run)
             if log:
-                log(f"{controller} + {actuator}: {run.status}")
+                log(f"{controller} + {actuator}: {_verdict(run)}")
     for controller, scenario_name, key, variant_overrides, what in variants:
         run = run_one(controller, scenario_name, "dc_motor", out_dir, fmu_dir, overrides,
                       stop_time, progress, variant=(key, variant_overrides, what))
         runs.append(run)
         if log:
-            log(f"{controller} + dc_motor ({what}): {run.status}")
+            log(f"{controller} + dc_motor ({what}): {_verdict(run)}")
     figures = []
+    # One colour per actuator in both controllers' figures, whichever runs failed.
+    colours = run_colours(actuators)
     for controller, _ in CONTROLLERS:
         mine = [r for r in runs if r.controller == controller and not r.variant
                 and len(r.result.time) > 1]
@@ -104,10 +111,11 @@ def run_actuators(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False
             continue
         key = controller.lower()
         end = min(float(r.result.time[-1]) for r in mine)
-        figures.append(write_comparison_figure(mine, out_dir / f"{key}_actuators.png"))
+        figures.append(write_comparison_figure(mine, out_dir / f"{key}_actuators.png",
+                                               colours))
         middle = 0.5 * end
         figures.append(write_comparison_figure(
-            mine, out_dir / f"{key}_actuators_zoom.png",
+            mine, out_dir / f"{key}_actuators_zoom.png", colours,
             window=(middle, min(end, middle + ZOOM_S))))
     loop = None
     dc_scenario = load(CONTROLLERS[0][1], [*overrides, "actuator=dc_motor"], stop_time)
@@ -116,6 +124,4 @@ def run_actuators(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False
     supply = dc_scenario.components["actuator"].parameters.get("voltage_max", math.nan)
     report = write_report(out_dir, runs, loop, [f.name for f in figures], supply,
                           load(CONTROLLERS[0][1], overrides, stop_time).description)
-    if log:
-        log(f"report: {report} ({wall_clock.perf_counter() - started:.1f} s)")
     return report

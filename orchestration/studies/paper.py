@@ -8,7 +8,10 @@ top of the output folder, with every claim of the paper judged by
 :mod:`passive_arm.reporting.report`'s rules.
 
 ``--tune`` runs the small search that chose ``paper_afsc_tuned.toml`` (:func:`tune_afsc`)
-and adds its table to the report.
+and adds its table to the report. The claims are also decided again under realistic sensing
+(:func:`realistic_sensing`: the CSMC and AFSC runs once more with the ``encoder_realistic``
+sensor fragment), one line per claim in the report; ``passive-arm sensors`` is the full
+sensor study.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import io
 import itertools
 import math
 import os
-import time as wall_clock
+import re
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -28,10 +31,13 @@ import numpy as np
 from passive_arm.engine.results import write_whole
 from passive_arm.engine.scenario import Scenario, load_scenario
 from passive_arm.fmus.build import build_all
-from passive_arm.reporting.metrics import compute_metrics
+from passive_arm.reporting.metrics import FINAL_WINDOW_S, compute_metrics
 from passive_arm.reporting.figure_worker import FigureWorker
-from passive_arm.reporting.report import CHATTER_HF_SHARE_MAX, RunEntry, fmt, write_report
+from passive_arm.reporting.report import (CHATTER_HF_SHARE_MAX, RunEntry, fmt, judge_claims,
+                                          write_report)
+from passive_arm.reporting.sensor_report import claim_change_lines, describe_sensor
 from passive_arm.studies.pipeline import ALL_OUTPUTS, ANIMATION, run_to_folder
+from passive_arm.studies.sensing import REALISTIC, run_sensed
 
 BASE_SCENARIO = "paper"
 
@@ -57,6 +63,10 @@ EXTRA_RUNS = (
     PaperRun("Brake 2 with finite capacity", "extra", "brake_slip"),
 )
 
+SENSED_ROLES = ("csmc", "afsc", "afsc_tuned")
+"""The runs the claims need, run again under realistic sensing."""
+SENSING_FOLDER = "realistic-sensing"
+
 SLIP_DETECT_RAD = 1e-3
 """Motion of a braked joint taken as the start of a slip."""
 
@@ -71,7 +81,8 @@ def load(name: str, overrides=(), stop_time: float | None = None):
 
     Shortening keeps the shape of the experiment (the payload change at the same fraction
     of the run), which an ``experiment.stop_time`` override alone cannot: an event after
-    the stop time is an error.
+    the stop time is an error. A description that states the full run's times (its
+    length, an event's time) is prefixed with the times of this run.
     """
     scenario = load_scenario(name, overrides)
     if stop_time is None:
@@ -82,10 +93,19 @@ def load(name: str, overrides=(), stop_time: float | None = None):
     scale = stop_time / data["experiment"]["stop_time"]
     data["experiment"]["stop_time"] = stop_time
     step = data["experiment"]["step"]
+    moved = []
     for event in data["events"]:
         # On the step grid, where the master fires events anyway.
-        event["time"] = round(event["time"] * scale / step) * step
-    return Scenario.from_dict(data, scenario.source)
+        full_time, event["time"] = event["time"], round(event["time"] * scale / step) * step
+        moved.append(f", its event at t = {full_time:g} s moved to t = {event['time']:g} s")
+    full_times = [scenario.stop_time, *(event.time for event in scenario.events)]
+    if any(re.search(rf"(?<![\d.]){re.escape(f'{t:g}')} s\b", scenario.description)
+           for t in full_times):
+        data["experiment"]["description"] = (
+            f"This run is shortened to {stop_time:g} s{''.join(moved)} (--stop-time); the "
+            f"times below are those of the full {scenario.stop_time:g} s run. "
+            + scenario.description)
+    return Scenario.from_dict(data, scenario.source, scenario.origins)
 
 
 def run_one(spec: PaperRun, out_dir: Path, fmu_dir: Path, overrides=(), progress=False,
@@ -126,7 +146,10 @@ def extra_findings(entry: RunEntry, result) -> list[str]:
     ctrl = params.get("controller", {}).get("parameters", {})
     m = entry.metrics
     drift = m.get("drift", {})
-    lines = [f"run {entry.status}, simulated to t = {fmt(m['end_time'])} s of "
+    lines = [f"verdict **{m['verdict']}** (rule under Metrics): max |e| over the last "
+             f"{FINAL_WINDOW_S:g} s = {fmt(m['final_abs_error'])} rad, torque command at "
+             f"its limit in {fmt(100.0 * m['torque_limit_share'], 3)} % of the samples",
+             f"run {entry.status}, simulated to t = {fmt(m['end_time'])} s of "
              f"{fmt(entry.scenario['experiment']['stop_time'])} s; max |tau1_cmd| = "
              f"{fmt(m['windows']['whole']['max_abs_u'])} N·m; joint drifts max |qi - qi(0)| "
              + ", ".join(f"{k} = {fmt(v)} rad" for k, v in drift.items())]
@@ -147,12 +170,6 @@ def extra_findings(entry: RunEntry, result) -> list[str]:
                          f"{fmt(float(np.max(np.abs(torque))))} N·m; joint {j} first moved "
                          f"more than {SLIP_DETECT_RAD:g} rad at {first}, by "
                          f"{fmt(drift.get(f'q{j}'))} rad at most")
-    tau_max = ctrl.get("tau_max")
-    u = result.signals.get("controller.tau1_cmd")
-    if tau_max is not None and u is not None and len(u):
-        at_limit = float(np.mean(np.abs(np.asarray(u, float)) >= 0.999 * float(tau_max)))
-        lines.append(f"torque at its limit {fmt(float(tau_max))} N·m for "
-                     f"{fmt(100.0 * at_limit, 3)} % of the samples")
     singular = result.signals.get("controller.singular")
     if singular is not None and len(singular) and np.any(np.asarray(singular) > 0.5):
         share = float(np.mean(np.asarray(singular) > 0.5))
@@ -165,15 +182,53 @@ def extra_findings(entry: RunEntry, result) -> list[str]:
     return lines
 
 
+def realistic_sensing(entries: list[RunEntry], out_dir: Path, fmu_dir: Path, overrides=(),
+                      progress=False, stop_time=None, log=None) -> list[str]:
+    """The claims decided again with the :data:`~passive_arm.studies.sensing.REALISTIC`
+    sensor: one report line per claim, saying whether its verdict changes.
+
+    Runs the :data:`SENSED_ROLES` of :data:`PAPER_RUNS` with ``sensor=encoder_realistic``
+    into ``out_dir / SENSING_FOLDER``, judges every AFSC run against that CSMC run on the
+    true tracking error (:mod:`passive_arm.studies.sensing`) and compares with the verdicts
+    of ``entries`` (the runs without a sensor).
+    """
+    sensed, scenario = {}, None
+    for spec in PAPER_RUNS:
+        if spec.role not in SENSED_ROLES:
+            continue
+        scenario = load(spec.scenario, [*overrides, *REALISTIC.all_overrides], stop_time)
+        run = run_sensed(scenario, out_dir / SENSING_FOLDER / scenario.name, fmu_dir,
+                         progress=progress)
+        if log:
+            log(f"{spec.label}, realistic sensing: {run.status}, {run.wall_time_s:.2f} s wall")
+        sensed[spec.role] = (run.metrics,
+                             scenario.components["controller"].parameters)
+    csmc = next(e for e in entries if e.role == "csmc")
+    baseline = {e.label: judge_claims(e, csmc) for e in entries
+                if e.role in SENSED_ROLES and e.role != "csmc"}
+    realistic = {e.label: judge_claims(sensed[e.role][0], sensed["csmc"][0],
+                                       sensed[e.role][1])
+                 for e in entries if e.role in sensed and e.role != "csmc"}
+    sensing = (f"{describe_sensor(scenario.to_dict(), short=True)} "
+               f"(`--set sensor={REALISTIC.sensor}`)")
+    return ([f"The CSMC and AFSC runs again with a sensor between plant and controller: "
+             f"{describe_sensor(scenario.to_dict())} (the fragment "
+             f"`{REALISTIC.sensor}`, runs in `{SENSING_FOLDER}/`); the same rules on the true "
+             "tracking error. `passive-arm sensors` runs every resolution, speed estimate, "
+             "noise and delay.", ""]
+            + claim_change_lines(baseline, realistic, sensing))
+
+
 def tune_afsc(out_dir: Path, fmu_dir: Path, overrides=(), gammas=TUNE_GAMMAS,
-              widths=TUNE_WIDTHS, progress=False, stop_time=None
+              widths=TUNE_WIDTHS, progress=False, stop_time=None, log=None
               ) -> tuple[dict, list[dict]]:
     """Grid search of the AFSC's adaptation constant and input-set width.
 
     Every point runs ``paper_afsc`` with ``gamma`` and all five ``mf_width_i`` set; the
     objective is the whole-run IAE of the tracking error, among runs that complete and
     whose torque keeps the chattering-free share (high-frequency power share <=
-    :data:`passive_arm.reporting.report.CHATTER_HF_SHARE_MAX`).
+    :data:`passive_arm.reporting.report.CHATTER_HF_SHARE_MAX`). ``log`` gets a line per
+    point run, as :func:`run_paper`'s runs do.
 
     Returns
     -------
@@ -185,8 +240,10 @@ def tune_afsc(out_dir: Path, fmu_dir: Path, overrides=(), gammas=TUNE_GAMMAS,
     """
     from passive_arm.engine.master import run
 
+    log = log or (lambda _message: None)
     rows = []
-    for gamma, width in itertools.product(gammas, widths):
+    points = list(itertools.product(gammas, widths))
+    for number, (gamma, width) in enumerate(points, 1):
         point = [f"controller.gamma={gamma!r}"] + [f"controller.mf_width_{i}={width!r}"
                                                    for i in range(1, 6)]
         scenario = load("paper_afsc", [*overrides, *point], stop_time)
@@ -198,6 +255,8 @@ def tune_afsc(out_dir: Path, fmu_dir: Path, overrides=(), gammas=TUNE_GAMMAS,
         rows.append({"gamma": gamma, "width": width, "status": result.status,
                      "iae": w["iae"], "rms_error": w["rms_error"], "hf_share_u": hf,
                      "tv_u": w["tv_u"], "max_abs_u": w["max_abs_u"], "eligible": eligible})
+        log(f"tuning {number}/{len(points)}, gamma = {gamma:g}, width = {width:g} rad/s: "
+            f"{result.status}, IAE {w['iae']:.4g} rad·s, {result.wall_time_s:.2f} s wall")
     candidates = [r for r in rows if r["eligible"]]
     best = min(candidates, key=lambda r: r["iae"]) if candidates else None
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -227,7 +286,7 @@ def _tuning_lines(best, rows) -> list[str]:
 
 
 def run_paper(out_dir, fmu_dir, overrides=(), progress=False, animate=False, extras=True,
-              tune=False, stop_time=None, log=print) -> Path:
+              tune=False, stop_time=None, log=print, sensing=True) -> Path:
     """Run the reproduction and write ``report.md``; return its path.
 
     Parameters
@@ -245,6 +304,8 @@ def run_paper(out_dir, fmu_dir, overrides=(), progress=False, animate=False, ext
         Also run the scenarios beyond the paper (:data:`EXTRA_RUNS`).
     tune : bool
         Also run :func:`tune_afsc` and report its table.
+    sensing : bool
+        Also decide the claims again under realistic sensing (:func:`realistic_sensing`).
     stop_time : float, optional
         Shorten every scenario to this many seconds, events scaled (see :func:`load`).
     log : callable or None
@@ -252,7 +313,6 @@ def run_paper(out_dir, fmu_dir, overrides=(), progress=False, animate=False, ext
     """
     out_dir, fmu_dir = Path(out_dir), Path(fmu_dir)
     log = log or (lambda _msg: None)
-    started = wall_clock.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     build_all(fmu_dir)
     entries, results = [], {}
@@ -263,7 +323,7 @@ def run_paper(out_dir, fmu_dir, overrides=(), progress=False, animate=False, ext
         for spec in PAPER_RUNS:
             entry, run = run_one(spec, out_dir, fmu_dir, overrides, progress, animate,
                                  stop_time=stop_time, figure_worker=figures)
-            log(f"{spec.label}: {entry.status}, {entry.wall_time_s:.2f} s wall")
+            log(f"{spec.label}: {entry.metrics['verdict']}, {entry.wall_time_s:.2f} s wall")
             runs.append((run, entry))
             entries.append(entry)
             results[spec.label] = run.result
@@ -272,10 +332,12 @@ def run_paper(out_dir, fmu_dir, overrides=(), progress=False, animate=False, ext
             for spec in EXTRA_RUNS:
                 entry, run = run_one(spec, out_dir, fmu_dir, overrides, progress, animate,
                                      stop_time=stop_time, figure_worker=figures)
-                log(f"{spec.label}: {entry.status}, {entry.wall_time_s:.2f} s wall")
+                log(f"{spec.label}: {entry.metrics['verdict']}, {entry.wall_time_s:.2f} s wall")
                 runs.append((run, entry))
                 findings[spec.label] = extra_findings(entry, run.result)
                 extra_entries.append(entry)
+        sensing_lines = (realistic_sensing(entries, out_dir, fmu_dir, overrides, progress,
+                                           stop_time, log) if sensing else [])
         for run, entry in runs:
             complete(run, entry, out_dir)
         overlays = overlays.result()
@@ -289,11 +351,11 @@ def run_paper(out_dir, fmu_dir, overrides=(), progress=False, animate=False, ext
                           [str(p.relative_to(out_dir)) for p in overlays],
                           extra_entries, findings, preamble=preamble,
                           scenario_description=load(BASE_SCENARIO, overrides,
-                                                    stop_time).description)
+                                                    stop_time).description,
+                          sensing=sensing_lines)
     if tune:
         best, rows = tune_afsc(out_dir, fmu_dir, overrides, progress=progress,
-                               stop_time=stop_time)
+                               stop_time=stop_time, log=log)
         with open(report, "a") as stream:
             stream.write("\n".join(_tuning_lines(best, rows)))
-    log(f"report: {report} ({wall_clock.perf_counter() - started:.1f} s)")
     return report

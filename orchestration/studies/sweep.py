@@ -27,9 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from passive_arm.studies.sweep_file import (CSV_NAME, JSON_NAME, RunSpec, Sweep, expand_runs,
-                                            csv_columns, format_value, group_order,
-                                            group_values, load_sweep, parse_number)
+from passive_arm.engine.progress import ProgressLine
+from passive_arm.studies.sweep_file import (CSV_NAME, JSON_NAME, RunSpec, Sweep,
+                                            SweepFileError, expand_runs, csv_columns,
+                                            format_value, group_order, group_values,
+                                            load_sweep, parse_number)
 
 FIGURES_DIR = "figures"
 RUNS_DIR = "runs"
@@ -84,6 +86,7 @@ def _row(sweep: Sweep, spec: RunSpec, outcome: dict) -> dict:
     for metric in sweep.metrics:
         row[metric] = _metric_text(outcome["metrics"].get(metric))
     row["status"] = outcome["status"]
+    row["verdict"] = outcome.get("verdict", "")
     row["error"] = _one_line(outcome["error"])
     row["wall_time_s"] = f"{outcome['wall_time_s']:.6f}"
     return row
@@ -97,11 +100,19 @@ def _metric_text(value) -> str:
     return str(value)
 
 
+class SweepExists(FileExistsError):
+    """The output folder holds a ``sweep.csv`` and the sweep is not resumed."""
+
+    def __init__(self, path: Path):
+        super().__init__(f"{path} exists; pass resume=True to complete it, or choose another "
+                         "output folder")
+        self.path = path
+
+
 def _open_results(path: Path, columns: list[str], resume: bool):
     """Open ``sweep.csv`` for appending; the run ids already in it (when resuming)."""
     if path.exists() and not resume:
-        raise FileExistsError(f"{path} exists; pass resume=True (--resume) to complete it, "
-                              "or choose another output folder")
+        raise SweepExists(path)
     done = set()
     data = path.read_bytes() if path.exists() else b""
     if not data.endswith(b"\n"):
@@ -176,8 +187,12 @@ def best_point(sweep_csv: str | Path, metric: str, minimise: bool = True) -> dic
 # --------------------------------------------------------------------------- summary
 
 def summarise(sweep: Sweep, rows: list[dict]) -> dict:
-    """Per group: ``runs``, ``failed`` and, per metric, ``n``/``mean``/``min``/``max`` over
-    the ok runs with a finite value (``None`` when there is none)."""
+    """Per group: ``runs``, ``failed``, ``control_lost`` (completed runs whose verdict is
+    :data:`~passive_arm.reporting.metrics.VERDICT_CONTROL_LOST`, counted in the statistics)
+    and, per metric, ``n``/``mean``/``min``/``max`` over the ok runs with a finite value
+    (``None`` when there is none)."""
+    from passive_arm.reporting.metrics import VERDICT_CONTROL_LOST
+
     groups: dict[str, list[dict]] = {}
     for row in rows:
         groups.setdefault(row["group"], []).append(row)
@@ -193,14 +208,17 @@ def summarise(sweep: Sweep, rows: list[dict]) -> dict:
                              else {"n": 0, "mean": None, "min": None, "max": None})
         summary[name] = {"runs": len(members),
                          "failed": sum(r["status"] != "ok" for r in members),
+                         "control_lost": sum(r.get("verdict") == VERDICT_CONTROL_LOST
+                                             for r in members),
                          "metrics": stats}
     return summary
 
 
 def format_summary(sweep: Sweep, summary: dict) -> str:
-    """The summary as a text table, one line per group and metric."""
+    """The summary as a text table, one line per group and metric (``lost``: runs that
+    lost control, by the verdict rule under the table)."""
     title = sweep.group or "group"
-    header = (f"{title:<24} {'runs':>5} {'failed':>6}  {'metric':<32} {'n':>4} "
+    header = (f"{title:<24} {'runs':>5} {'failed':>6} {'lost':>5}  {'metric':<32} {'n':>4} "
               f"{'mean':>11} {'min':>11} {'max':>11}")
     lines = [header, "-" * len(header)]
 
@@ -210,8 +228,8 @@ def format_summary(sweep: Sweep, summary: dict) -> str:
     for name, entry in summary.items():
         for i, metric in enumerate(sweep.metrics):
             s = entry["metrics"][metric]
-            lead = (f"{name:<24} {entry['runs']:>5} {entry['failed']:>6}" if i == 0
-                    else " " * 37)
+            lead = (f"{name:<24} {entry['runs']:>5} {entry['failed']:>6} "
+                    f"{entry['control_lost']:>5}" if i == 0 else " " * 43)
             lines.append(f"{lead}  {metric:<32} {s['n']:>4} {number(s['mean'])} "
                          f"{number(s['min'])} {number(s['max'])}")
     return "\n".join(lines)
@@ -272,43 +290,6 @@ def write_figures(sweep: Sweep, rows: list[dict], out_dir: Path) -> list[Path]:
 
 # --------------------------------------------------------------------------- running
 
-class ProgressLine:
-    """Runs done / failed, throughput and ETA on one stderr line (a new line per update
-    when stderr is not a terminal, at most about twenty of them)."""
-
-    def __init__(self, name: str, total: int, resumed: int, enabled: bool, stream=None):
-        self.name, self.total, self.resumed, self.enabled = name, total, resumed, enabled
-        self.stream = stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.start = time.perf_counter()
-        self.every = 1 if self.tty else max(1, total // 20)
-        self.open = False
-
-    def update(self, done: int, failed: int) -> None:
-        if not self.enabled or (done % self.every and done != self.total):
-            return
-        elapsed = time.perf_counter() - self.start
-        rate = done / elapsed * 60.0 if elapsed > 0 else 0.0
-        eta = (self.total - done) * elapsed / done if done else math.nan
-        eta_text = (time.strftime("%H:%M:%S", time.gmtime(eta)) if math.isfinite(eta)
-                    else "--:--:--")
-        resumed = f" (+{self.resumed} resumed)" if self.resumed else ""
-        text = (f"sweep {self.name}: {done}/{self.total} runs{resumed}, {failed} failed, "
-                f"{rate:.1f} runs/min, ETA {eta_text}")
-        self.stream.write(f"\r{text}" if self.tty else f"{text}\n")
-        self.open = self.tty and done != self.total
-        if self.tty and done == self.total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-    def finish(self) -> None:
-        """End a line left open by an interruption."""
-        if self.open:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.open = False
-
-
 def _client(workers: int, scheduler: str | None, retries: int):
     """A Dask client on ``scheduler``, or on an embedded LocalCluster of ``workers``
     single-threaded processes (Python FMUs hold the GIL, so threads would not overlap)."""
@@ -347,8 +328,10 @@ def _children_ignore_ctrl_c():
 
 
 def _failed_outcome(spec: RunSpec, error: str) -> dict:
-    return {"run_id": spec.run_id, "status": "failed", "error": error, "metrics": {},
-            "wall_time_s": math.nan}
+    from passive_arm.reporting.metrics import VERDICT_FAILED
+
+    return {"run_id": spec.run_id, "status": "failed", "verdict": VERDICT_FAILED,
+            "error": error, "metrics": {}, "wall_time_s": math.nan}
 
 
 def _build_native(fmu_dir: Path, scenarios) -> dict[str, Path]:
@@ -367,9 +350,42 @@ def _build_native(fmu_dir: Path, scenarios) -> dict[str, Path]:
 
 
 def _resolve(sweep: Sweep, spec: RunSpec):
+    """The run's scenario, or the ValueError a bad override value raises (that run's
+    failure, not the sweep's)."""
     from passive_arm.engine.scenario import load_scenario
 
-    return load_scenario(sweep.base_scenario(spec.parameters), spec.overrides(sweep))
+    try:
+        return load_scenario(sweep.base_scenario(spec.parameters), spec.overrides(sweep))
+    except ValueError as exc:
+        return exc
+
+
+def check_metrics(sweep: Sweep, runs: list[RunSpec], scenarios: dict) -> None:
+    """Refuse a metric that runs of the sweep do not compute (a typo, a window their events
+    do not cut), before anything runs; ``scenarios``: run id -> scenario or the ValueError
+    of a run that cannot load (:func:`_resolve`, skipped).
+
+    Raises
+    ------
+    SweepFileError
+        Naming the metric, a close name, the runs lacking it and what they compute.
+    """
+    from passive_arm.engine.scenario import did_you_mean
+    from passive_arm.reporting.metrics import metric_names
+
+    names = {spec.run_id: metric_names(scenarios[spec.run_id]) for spec in runs
+             if not isinstance(scenarios[spec.run_id], ValueError)}
+    for metric in sweep.metrics:
+        lacking = [spec for spec in runs if metric not in names.get(spec.run_id, (metric,))]
+        if not lacking:
+            continue
+        computed = names[lacking[0].run_id]
+        which = ("any run of the sweep" if len(lacking) == len(names) else
+                 "the run with " + ", ".join(f"{k} = {format_value(v)}"
+                                             for k, v in lacking[0].parameters.items()))
+        raise SweepFileError(f"metric {metric!r} is not computed by {which}"
+                             f"{did_you_mean(metric, computed)}; computed: "
+                             f"{', '.join(computed)}")
 
 
 def _write_run_folder(folder: Path, files: dict) -> None:
@@ -497,24 +513,22 @@ def _run_sweep(sweep, out_dir, workers, scheduler, resume, progress, fmu_dir, ta
     task = task or execute_run
     runs = expand_runs(sweep)
     csv_path, json_path = out_dir / CSV_NAME, out_dir / JSON_NAME
+    resolved = {spec.run_id: _resolve(sweep, spec) for spec in runs}
+    # Before any file is written and any FMU built or cluster started.
+    check_metrics(sweep, runs, resolved)
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else out_dir / "fmus"
     fmu_paths = build_all(fmu_dir)
     handle, writer, done = _open_results(csv_path, csv_columns(sweep), resume)
     pending = [spec for spec in runs if spec.run_id not in done]
-    resolved = {}
-    for spec in pending:
-        try:
-            resolved[spec.run_id] = _resolve(sweep, spec)
-        except ValueError as exc:  # a bad override value is this run's failure
-            resolved[spec.run_id] = exc
-    fmu_paths.update(_build_native(fmu_dir, resolved.values()))
+    fmu_paths.update(_build_native(fmu_dir, [resolved[spec.run_id] for spec in pending]))
     record = {"sweep": resolved_sweep(sweep), "runs": len(runs), "status": "running",
               "versions": _versions(), "workers": None if scheduler else workers,
               "scheduler": scheduler,
               "fmus": {name: hashlib.sha256(Path(p).read_bytes()).hexdigest()
                        for name, p in fmu_paths.items()}}
     _write_json(json_path, record)
-    line = ProgressLine(sweep.name, len(pending), len(runs) - len(pending), progress)
+    line = ProgressLine(f"sweep {sweep.name}", len(pending), "runs", enabled=progress)
+    resumed = f", +{len(runs) - len(pending)} resumed" if len(pending) < len(runs) else ""
     executed = failed = 0
     compute_s, warm_up_s = 0.0, None
 
@@ -526,18 +540,20 @@ def _run_sweep(sweep, out_dir, workers, scheduler, resume, progress, fmu_dir, ta
         handle.flush()
         executed += 1
         failed += outcome["status"] != "ok"
-        line.update(executed, failed)
+        rate = executed / line.elapsed_s * 60.0 if line.elapsed_s > 0 else 0.0
+        line.update(executed, f", {failed} failed, {rate:.1f} runs/min{resumed}")
 
     try:
         with handle:
             requests = []
             for spec in pending:
-                try:
-                    requests.append((spec, RunRequest(spec.run_id, _resolve(sweep, spec),
-                                                      sweep.metrics, sweep.keep,
-                                                      sweep.timeout_s)))
-                except ValueError as exc:  # a bad override value is this run's failure
-                    write(spec, _failed_outcome(spec, f"{type(exc).__name__}: {exc}"))
+                scenario = resolved[spec.run_id]
+                if isinstance(scenario, ValueError):
+                    write(spec, _failed_outcome(spec, f"{type(scenario).__name__}: "
+                                                      f"{scenario}"))
+                else:
+                    requests.append((spec, RunRequest(spec.run_id, scenario, sweep.metrics,
+                                                      sweep.keep, sweep.timeout_s)))
             if requests:
                 client, cluster = _client(workers, scheduler, sweep.retries)
                 try:
@@ -551,7 +567,8 @@ def _run_sweep(sweep, out_dir, workers, scheduler, resume, progress, fmu_dir, ta
                         warm_up_s = max(client.run(warm_up, fmu_source).values())
                     except Exception as exc:  # noqa: BLE001 - the runs will report it
                         warm_up_s = f"failed: {type(exc).__name__}: {exc}"
-                    submitted = line.start = time.perf_counter()
+                    line.start()
+                    submitted = time.perf_counter()
                     futures = {client.submit(task, request, fmu_source, pure=False,
                                              retries=sweep.retries): spec
                                for spec, request in requests}

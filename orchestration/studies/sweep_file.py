@@ -21,12 +21,15 @@ from pathlib import Path
 
 import numpy as np
 
+from passive_arm.engine.scenario import did_you_mean
+
 SWEEPS_DIR = Path(__file__).parents[1] / "sweeps"
 CSV_NAME = "sweep.csv"
 JSON_NAME = "sweep.json"
 DEFAULT_RETRIES = 2
 # sweep.csv columns that are not parameters or metrics.
-RESERVED_COLUMNS = ("run_id", "group", "repetition", "status", "error", "wall_time_s")
+RESERVED_COLUMNS = ("run_id", "group", "repetition", "status", "verdict", "error",
+                    "wall_time_s")
 # Varied like a parameter, it changes the base scenario instead of overriding a variable.
 SCENARIO_PARAMETER = "scenario"
 DISTRIBUTIONS = {
@@ -201,8 +204,8 @@ def load_sweep(path_or_name: str | Path, max_runs: int | None = None) -> Sweep:
         path = SWEEPS_DIR / f"{path_or_name}.toml"
     if not path.is_file():
         known = sorted(p.stem for p in SWEEPS_DIR.glob("*.toml"))
-        raise SweepFileError(f"sweep file {str(path_or_name)!r} not found (shipped sweeps: "
-                             f"{known})")
+        raise SweepFileError(f"sweep file {str(path_or_name)!r} not found"
+                             f"{did_you_mean(path.stem, known)} (shipped sweeps: {known})")
     try:
         table = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
@@ -227,7 +230,9 @@ def sweep_from_table(table: dict, name: str = "sweep", base_dir: Path | None = N
     """
     unknown = sorted(set(table) - TOP_LEVEL_KEYS)
     if unknown:
-        raise SweepFileError(f"unknown key(s) {unknown}; allowed: {sorted(TOP_LEVEL_KEYS)}")
+        raise SweepFileError(f"unknown key(s) {unknown}"
+                             f"{did_you_mean(unknown[0], TOP_LEVEL_KEYS)}; allowed: "
+                             f"{sorted(TOP_LEVEL_KEYS)}")
     scenario = table.get("scenario")
     metrics = _string_list(table, "metrics", required=True)
     if not metrics:
@@ -286,7 +291,8 @@ def sweep_from_table(table: dict, name: str = "sweep", base_dir: Path | None = N
                              f"and metrics.json, and may keep {list(KEEPABLE)}")
     group = table.get("group")
     if group is not None and group not in names:
-        raise SweepFileError(f"'group' = {group!r} is not a varied parameter; varied: {names}")
+        raise SweepFileError(f"'group' = {group!r} is not a varied parameter"
+                             f"{did_you_mean(group, names)}; varied: {names}")
     sweep = Sweep(name=str(table.get("name", name)), scenario=scenario,
                   metrics=tuple(metrics), fixed=tuple(fixed), grid=grid, zipped=zipped,
                   random=random, draws=draws or 0, seed=seed, repetitions=repetitions,
@@ -398,7 +404,8 @@ def _distribution(key: str, spec) -> dict:
                              f"({sorted(DISTRIBUTIONS)}), got {spec!r}")
     kind = spec["distribution"]
     if kind not in DISTRIBUTIONS:
-        raise SweepFileError(f"{key}.distribution = {kind!r} is unknown; known: "
+        raise SweepFileError(f"{key}.distribution = {kind!r} is unknown"
+                             f"{did_you_mean(kind, DISTRIBUTIONS)}; known: "
                              f"{sorted(DISTRIBUTIONS)}")
     needed = set(DISTRIBUTIONS[kind])
     given = set(spec) - {"distribution"}
@@ -509,7 +516,7 @@ def expand_runs(sweep: Sweep) -> list[RunSpec]:
 def csv_columns(sweep: Sweep) -> list[str]:
     """Columns of ``sweep.csv``."""
     return ["run_id", "group", "repetition", *sweep.parameters, *sweep.metrics, "status",
-            "error", "wall_time_s"]
+            "verdict", "error", "wall_time_s"]
 
 
 def parse_number(text: str) -> float:

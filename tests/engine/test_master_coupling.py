@@ -191,17 +191,21 @@ def test_result_carries_the_resolved_scenario_and_checksums(fmu_dir):
 def test_progress_is_reported_up_to_the_stop_time(fmu_dir):
     import io
 
-    from passive_arm.engine.progress import ProgressBar
+    from passive_arm.engine.progress import LOG_LINES, ProgressLine
 
     seen = []
     run(closed_loop_scenario(fmu_dir, "gauss-seidel", 1e-3, 0.5), fmu_dir,
         progress=lambda t, stop: seen.append((t, stop)))
     times = [t for t, _ in seen]
     assert times == sorted(times) and times[-1] == pytest.approx(0.5) and len(times) > 10
-    stream = io.StringIO()
-    bar = ProgressBar(0.5, stream=stream, force=True)
+    stream = io.StringIO()  # not a terminal: a new line every LOG_LINES-th of the total
+    line = ProgressLine("toy", 0.5, "s", stream=stream)
     for t in times:
-        bar(t)
-    bar.close()
-    assert "100.0%" in stream.getvalue() and stream.getvalue().endswith("\n")
-    assert ProgressBar(1.0, stream=io.StringIO()).enabled is False  # not a terminal
+        line.update(t)
+    line.finish()
+    lines = stream.getvalue().splitlines()
+    assert 0 < len(lines) <= LOG_LINES and "100.0%" in lines[-1] and "0.5/0.5 s" in lines[-1]
+    quiet = io.StringIO()
+    silent = ProgressLine("toy", 1.0, "s", stream=quiet, enabled=False)
+    silent.update(1.0)
+    assert quiet.getvalue() == ""

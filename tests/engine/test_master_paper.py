@@ -124,6 +124,7 @@ def test_bad_input_to_the_plant_is_refused_before_the_run_by_its_declared_range(
     # tests/fmus/test_passive_arm.py.)
     data = paper_short(1e-3, stop_time=0.2)
     data["events"] = [{"time": 0.05, "set": {"plant.payload_mass": -1.0}}]
-    with pytest.raises(ScenarioError, match=r"event at t = 0.05 s: plant.payload_mass = -1.0 "
+    with pytest.raises(ScenarioError, match=r"events\[0\]\.set\.plant\.payload_mass \(event at t = "
+                                            r"0.05 s\) = -1.0 "
                                             r"is outside the range of payload_mass: >= 0 kg"):
         run(Scenario.from_dict(data), fmu_dir, build=False)

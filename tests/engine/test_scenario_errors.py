@@ -144,7 +144,7 @@ def test_errors_against_the_fmus_come_before_any_instantiation(
 
 @pytest.mark.parametrize("events, message", [
     ("[[events]]\ntime = 0.2\nset = { 'plant.bias' = 1.0 }",
-     "events[0]: time = 0.2 is outside [0, stop_time = 0.1]"),
+     "events[0].time = 0.2 is outside [0, stop_time = 0.1]"),
     ("[[events]]\ntime = -1\nset = { 'plant.bias' = 1.0 }", "time = -1 is outside"),
     ("[[events]]\ntime = 0.05\nset = { 'plant.force' = 1.0 }",
      "sets plant.force, which is connected from controller.u"),
@@ -160,7 +160,8 @@ def test_event_errors(fmu_dir, tmp_path, events, message):
 
 def test_unknown_fmu_is_named(fmu_dir, tmp_path, no_instances):
     text = toy_toml(fmu_dir).replace(str(fmu_dir / "ToyCart.fmu"), "NoSuchModel")
-    with pytest.raises(ScenarioError, match="component plant: FMU 'NoSuchModel' not found"):
+    with pytest.raises(ScenarioError, match="components.plant.fmu: FMU 'NoSuchModel' not "
+                                            "found"):
         run(load_scenario(write(tmp_path, text)), fmu_dir, build=False)
 
 
@@ -200,7 +201,8 @@ def test_overrides_go_where_they_belong(fmu_dir, tmp_path):
     assert scenario.components["plant"].start == {"bias": 1}
     assert scenario.stop_time == 5.0 and scenario.scheme == "jacobi"
     assert scenario.components["controller"].step_multiple == 2
-    with pytest.raises(ScenarioError, match="override plant2.m: unknown component"):
+    with pytest.raises(ScenarioError, match=r"--set plant2\.m=1: unknown component 'plant2' "
+                                            r"\(did you mean 'plant'\?\)"):
         load_scenario(path, ["plant2.m=1"])
     with pytest.raises(ScenarioError, match="'plant.m' is not of the form key=value"):
         load_scenario(path, ["plant.m"])
@@ -213,12 +215,66 @@ def test_override_values_are_toml_scalars(text, value):
     assert parse_override(text) == ("a.b", value)
 
 
+@pytest.mark.parametrize("text, value", [
+    ("components.plant.fmu=my/x.fmu", "my/x.fmu"), ("experiment.name=2024", "2024"),
+    ("experiment.description=a run, shortened", "a run, shortened"),
+    ('actuator="dc_motor"', "dc_motor"), ("plant.m3=1/2", "1/2")])
+def test_a_bare_string_is_the_text_as_typed(text, value):
+    assert parse_override(text)[1] == value
+
+
+def test_an_error_names_the_override_or_the_file_that_set_the_value(fmu_dir, tmp_path,
+                                                                   no_instances):
+    events = ("[[events]]\ntime = 0.08\nset = { 'plant.bias' = 2.0 }\n"
+              "[[events]]\ntime = 0.02\nset = { 'plant.bias' = 1.0 }")
+    path = write(tmp_path, toy_toml(fmu_dir, events=events))
+    for override, message in (
+            ("plant.m=abc", "--set plant.m=abc: components.plant.parameters.m = 'abc' is not "
+                            "a number"),
+            (("plant.m", "abc"), "override plant.m = 'abc': components.plant.parameters.m"),
+            ("experiment.step=0", "--set experiment.step=0: experiment.step = 0 must be"),
+            ("events.1.time=1", "--set events.1.time=1: events[1].time = 1 is outside"),
+            ("experiment.stop_time=0.05", f"{path}: events[0].time = 0.08 is outside [0, "
+                                          "stop_time = 0.05] (stop_time from --set "
+                                          "experiment.stop_time=0.05)")):
+        with pytest.raises(ScenarioError) as error:
+            load_scenario(path, [override])
+        assert str(error.value).startswith(message)
+    # Events are sorted by time; their origins follow them.
+    scenario = load_scenario(path, ["events.0.plant.bias=5.0"])
+    assert scenario.at("events[1].set.plant.bias") == ("--set events.0.plant.bias=5.0: "
+                                                       "events[1].set.plant.bias")
+    with pytest.raises(ScenarioError, match=r"^--set plant\.biass=1: components\.plant\."
+                                            r"parameters\.biass: component plant has no "
+                                            r"variable 'biass' \(did you mean 'bias'\?\)"):
+        run(load_scenario(path, ["plant.biass=1"]), fmu_dir)
+    # A value from a base file or a fragment file names that file.
+    base = write(tmp_path, toy_toml(fmu_dir, components="[components.plant.parameters]\n"
+                                                        "m = 'heavy'"), "base.toml")
+    child = write(tmp_path, 'extends = "base.toml"\n[experiment]\nstop_time = 0.2\n',
+                  "child.toml")
+    with pytest.raises(ScenarioError, match=rf"^{re.escape(str(base))}: components\.plant\."
+                                            r"parameters\.m = 'heavy' is not a number"):
+        load_scenario(child)
+    fragment = write(tmp_path, f"[components.actuator]\nfmu = '{fmu_dir / 'ToyPD.fmu'}'\n"
+                               "parameters = { kp = 'strong' }\n", "mine.toml")
+    with pytest.raises(ScenarioError, match=rf"^{re.escape(str(fragment))}: components\."
+                                            r"actuator\.parameters\.kp = 'strong'"):
+        load_scenario(path, ["actuator=mine.toml"])
+
+
 def test_actuator_fragment_appends_its_connections():
     scenario = load_scenario("paper")
     assert scenario.actuator == "direct"
     assert "controller.tau1_cmd -> plant.tau1" in [str(c) for c in scenario.connections]
     with pytest.raises(ScenarioError, match="unknown actuator 'Nope'; known: "):
         load_scenario("paper", ["actuator=Nope"])
+    with pytest.raises(ScenarioError, match=r"^--set actuator=DCMotr: unknown actuator "
+                                            r"'DCMotr' \(did you mean 'DCMotor'\?\)"):
+        load_scenario("paper", ["actuator=DCMotr"])
+    with pytest.raises(ScenarioError, match=r"scenario 'paper_afs' not found \(did you mean "
+                                            r"'paper_afsc'\?\)"):
+        load_scenario("paper_afs")
 
 
 def test_to_dict_round_trips(fmu_dir, tmp_path):

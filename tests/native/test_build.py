@@ -12,8 +12,11 @@ def test_without_a_compiler_build_says_so_and_builds_the_python_fmus(tmp_path, m
                                                                       capsys):
     monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
     assert main(["build", "--out", str(tmp_path / "fmus")]) == 0
-    out = capsys.readouterr().out
-    assert "native FMUs: skipped, no C compiler found (set CC or install cc)" in out
+    captured = capsys.readouterr()
+    note = captured.err.strip()
+    assert len(note.splitlines()) == 1
+    assert "native FMUs skipped, no C compiler found (set CC or install cc)" in note
+    assert "PassiveArm (Python, FMI 2.0)" in captured.out and "native" not in captured.out
     assert (tmp_path / "fmus" / "PassiveArm.fmu").is_file()
     assert not (tmp_path / "fmus" / "native-fmi2").exists()
     monkeypatch.chdir(tmp_path)
@@ -38,3 +41,12 @@ def test_a_compile_error_is_named(tmp_path):
     (tmp_path / "broken.c").write_text("int broken( {\n")
     with pytest.raises(NativeBuildError, match="(?s)compiling broken.so failed:.*broken.c:1"):
         compile_binary(tmp_path, ["broken.c"], tmp_path / "out" / "broken.so")
+
+
+def test_the_platform_folders_are_the_ones_fmpy_looks_for():
+    import fmpy
+
+    from passive_arm.fmus.native_build import platform_folder
+
+    assert platform_folder("2.0") == fmpy.platform
+    assert platform_folder("3.0") == fmpy.platform_tuple

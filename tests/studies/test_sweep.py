@@ -244,3 +244,64 @@ def test_a_second_writer_of_one_sweep_folder_is_refused(tmp_path):
         with pytest.raises(FileExistsError, match="another command is writing"):
             run_sweep(sweep_from_table(table()), tmp_path)
     assert not (tmp_path / "sweep.csv").exists()
+
+
+@pytest.mark.parametrize("extra, message", [
+    (dict(metrics=["windows.whole.rms_eror"]),
+     "metric 'windows.whole.rms_eror' is not computed by any run of the sweep (did you "
+     "mean 'windows.whole.rms_error'?); computed: controlled_joint, end_time, "),
+    (dict(metrics=["windows.after_12s.rms_error"],
+          set=["experiment.stop_time=14"], grid={"events.0.time": [12.0, 6.0]}),
+     "metric 'windows.after_12s.rms_error' is not computed by the run with events.0.time "
+     "= 6.0 (did you mean 'windows.after_6s.rms_error'?)"),
+])
+def test_an_unknown_metric_is_refused_before_anything_runs(tmp_path, capsys, extra, message):
+    from passive_arm.cli import main
+
+    path = tmp_path / "typo.toml"
+    path.write_text("\n".join(f"{k} = {json.dumps(v)}" for k, v in table(**extra).items()
+                              if k != "grid")
+                    + "".join(f'\n[grid]\n"{k}" = {json.dumps(v)}'
+                              for k, v in extra.get("grid", {}).items()))
+    started = time.perf_counter()
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--fmu-dir",
+                 str(tmp_path / "fmus")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"passive-arm sweep: error: {message}"), err
+    # No FMU built, no cluster started, nothing written.
+    assert time.perf_counter() - started < 5.0
+    assert not (tmp_path / "fmus").exists() and not (tmp_path / "out" / "sweep.csv").exists()
+
+
+def test_the_cli_says_resume_and_that_nothing_was_left(tmp_path, capsys, monkeypatch):
+    from passive_arm.cli import main
+    from passive_arm.studies import sweep as sweep_module
+
+    def exists(_sweep, out_dir, **_options):
+        raise sweep_module.SweepExists(out_dir / "sweep.csv")
+
+    monkeypatch.setattr(sweep_module, "run_sweep", exists)
+    assert main(["sweep", "payload_robustness", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (f"passive-arm sweep: error: {tmp_path / 'sweep.csv'} exists; pass --resume "
+                   "to complete it, or choose another output folder (--out)")
+
+    def done(_sweep, out_dir, **_options):
+        return sweep_module.SweepSummary(runs=45, failed=0, executed=0, wall_time_s=0.5,
+                                         runs_per_minute=math.nan, out_dir=out_dir,
+                                         table="THE TABLE")
+
+    monkeypatch.setattr(sweep_module, "run_sweep", done)
+    for quiet in ([], ["--quiet"]):
+        assert main(["sweep", "payload_robustness", "--resume", "--out", str(tmp_path),
+                     *quiet]) == 0
+        out = capsys.readouterr().out.splitlines()
+        assert out == [*(["THE TABLE"] if not quiet else []),
+                       f"nothing left to run: all 45 runs are in sweep.csv; results in "
+                       f"{tmp_path}"]
+
+
+def test_a_misspelt_sweep_name_gets_a_suggestion():
+    with pytest.raises(SweepFileError, match=r"'payload_robustnes' not found \(did you mean "
+                                             r"'payload_robustness'\?\)"):
+        load_sweep("payload_robustnes")
