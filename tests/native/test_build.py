@@ -16,7 +16,7 @@ def test_without_a_compiler_build_says_so_and_builds_the_python_fmus(tmp_path, m
     note = captured.err.strip()
     assert len(note.splitlines()) == 1
     assert "native FMUs skipped, no C compiler found (set CC or install cc)" in note
-    assert "PassiveArm (Python, FMI 2.0)" in captured.out and "native" not in captured.out
+    assert "PassiveArm (Python, FMI 2.0)" in captured.out and "(native, FMI" not in captured.out
     assert (tmp_path / "fmus" / "PassiveArm.fmu").is_file()
     assert not (tmp_path / "fmus" / "native-fmi2").exists()
     monkeypatch.chdir(tmp_path)

@@ -1,5 +1,7 @@
 """``passive-arm actuators``: every controller with every actuator, and the report."""
 
+import re
+
 import pytest
 
 from passive_arm.cli import main
@@ -14,7 +16,8 @@ def test_actuators_command_writes_the_comparison_report(fmu_dir, tmp_path):
     text = (tmp_path / "report.md").read_text()
     for controller in ("CSMC", "AFSC"):
         for actuator in ("direct", "ideal", "torque_loop", "dc_motor"):
-            assert f"| {controller} | {actuator} | ok |" in text
+            assert re.search(rf"\| {controller} \| {actuator} \| (tracked|control lost) \|",
+                             text), (controller, actuator)
             assert (tmp_path / f"paper-{controller.lower()}-{actuator}" / "results.csv").is_file()
     assert "phase margin (deg)" in text and "## Findings (computed)" in text
     for _controller, _scenario, key, _overrides, what in VARIANTS:

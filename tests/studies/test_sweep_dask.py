@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from passive_arm.studies.sweep import _resolve, read_rows, run_sweep
-from passive_arm.studies.sweep_file import expand_runs, sweep_from_table
+from passive_arm.studies.sweep_file import SweepFileError, expand_runs, sweep_from_table
 from passive_arm.studies.sweep_worker import FmuFolder, RunRequest, execute_run
 from support.toys import build_toys
 
@@ -211,11 +211,11 @@ def test_failing_runs_are_rows_and_the_rest_finish(tmp_path, scheduler, fmu_dir)
     assert "lambda" in rows["0.07", "-2.0"]["error"]
     assert rows["nan", "1.0"][METRICS[0]] == ""
     unknown = tiny(scenario="paper_afsc", metrics=["windows.whole.no_such_metric"])
-    summary = run_sweep(unknown, tmp_path / "unknown", scheduler=scheduler, fmu_dir=fmu_dir)
-    (row,) = read_rows(tmp_path / "unknown" / "sweep.csv")
-    assert summary.failed == 1 and row["status"] == "failed"
-    assert "windows.whole.no_such_metric" in row["error"]
-    assert "windows.whole.rms_error" in row["error"]  # the list of available ones
+    # Refused before any run (and before a cluster would start), with what runs compute.
+    with pytest.raises(SweepFileError, match=r"(?s)'windows.whole.no_such_metric' is not "
+                                             r"computed by any run.*windows.whole.rms_error"):
+        run_sweep(unknown, tmp_path / "unknown", scheduler=scheduler, fmu_dir=fmu_dir)
+    assert not (tmp_path / "unknown" / "sweep.csv").exists()
 
 
 def kill_marked_runs(request, fmu_source):
