@@ -188,9 +188,10 @@ def _describe(resources: Path, package: str, identifier: str) -> tuple[bytes, st
 
 def _wrapper_binaries() -> list[tuple[Path, str]]:
     """pythonfmu's prebuilt FMI wrapper libraries: (file, platform folder)."""
-    import pythonfmu
-
-    root = Path(pythonfmu.__file__).parent / "resources" / "binaries"
+    # From the installed distribution, not the imported module: once a Python FMU has run
+    # in this process, ``pythonfmu`` is the copy in its resources folder, which holds no
+    # binaries (a build after a run wrote FMUs without any).
+    root = Path(metadata.distribution("pythonfmu").locate_file("pythonfmu/resources/binaries"))
     return [(p, p.parent.relative_to(root).as_posix()) for p in sorted(root.rglob("*"))
             if p.suffix in (".so", ".dll", ".dylib")]
 

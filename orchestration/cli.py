@@ -155,17 +155,63 @@ def _run(args) -> int:
 
 # -- list ----------------------------------------------------------------------------------
 
-def _first_sentence(text: str, width: int = 110) -> str:
-    text = re.split(r"(?<=\.)\s+(?=[A-Z])", " ".join(text.split()), maxsplit=1)[0]
-    return text if len(text) <= width else text[:width - 3] + "..."
+def _first_sentence(text: str) -> str:
+    """Up to the end of the first sentence, never cut inside it."""
+    return re.split(r"(?<=\.)\s+(?=[A-Z])", " ".join(text.split()), maxsplit=1)[0]
+
+
+def _wrapped(lead: str, text: str, width: int) -> str:
+    """``lead`` then ``text`` wrapped to ``width``, continued under the text's start."""
+    import textwrap
+
+    return textwrap.fill(text, width, initial_indent=lead,
+                         subsequent_indent=" " * len(lead), break_on_hyphens=False) \
+        if text else lead.rstrip()
+
+
+def _range_text(variable, exclusive: bool) -> str:
+    """A variable's declared range in interval notation (``(0, +inf)``), ``-`` for none."""
+    low, high = variable.min, variable.max
+    if low is None and high is None:
+        return "-"
+    number = (lambda x: f"{float(x):g}")
+    return (f"{'(' if exclusive or low is None else '['}"
+            f"{'-inf' if low is None else number(low)}, "
+            f"{'+inf' if high is None else number(high)}{']' if high is not None else ')'}")
+
+
+def _default_text(variable) -> str:
+    if variable.start is None:
+        return "-"
+    if variable.type in ("Real", "Float64", "Float32"):
+        return f"{float(variable.start):g}"
+    return str(variable.start)
+
+
+def _variable_rows(path) -> list[tuple]:
+    """(causality, name, value reference, type, default, unit, range, description) of the
+    parameters, inputs and outputs of an FMU, in that order."""
+    from passive_arm.engine.fmi import exclusive_minima, model_description, unit_of
+
+    variables = model_description(path).modelVariables
+    exclusive = exclusive_minima(path)
+    return [(v.causality, v.name, str(v.valueReference), v.type, _default_text(v),
+             unit_of(v) or "-",
+             _range_text(v, v.name in exclusive), v.description or "")
+            for causality in ("parameter", "input", "output")
+            for v in variables if v.causality == causality]
 
 
 def _list(args) -> int:
-    from passive_arm.engine.fmi import model_description, unit_of
+    import shutil
+
+    from passive_arm.engine.fmi import model_description
     from passive_arm.engine.scenario import (FRAGMENT_DIRS, SCENARIO_DIR, ScenarioError,
                                              load_scenario, read_toml)
     from passive_arm.fmus.build import build_all
 
+    # Descriptions are wrapped to the terminal (100 columns off one), never cut.
+    width = max(shutil.get_terminal_size((100, 24)).columns, 80)
     print(f"Scenarios ({SCENARIO_DIR}):")
     for path in sorted(SCENARIO_DIR.glob("*.toml")):
         try:
@@ -173,7 +219,7 @@ def _list(args) -> int:
             what = f"{scenario.stop_time:g} s, {_first_sentence(scenario.description)}"
         except ScenarioError as exc:
             what = f"(does not load: {_one_line(exc)})"
-        print(f"  {path.stem:24s} {what}")
+        print(_wrapped(f"  {path.stem:24s} ", what, width))
     for kind, folder in FRAGMENT_DIRS.items():
         print(f"\n{kind.capitalize()}s ({kind} = <name>, {folder}):")
         for path in sorted(folder.glob("*.toml")):
@@ -181,17 +227,21 @@ def _list(args) -> int:
                 description = read_toml(path).get("description", "")
             except ScenarioError as exc:
                 description = f"(does not load: {_one_line(exc)})"
-            print(f"  {path.stem:24s} {_first_sentence(description)}")
-    print(f"\nFMUs ({args.fmu_dir}):")
+            print(_wrapped(f"  {path.stem:24s} ", _first_sentence(description), width))
+    # A host calling the FMI functions itself (a C host) needs the GUID and the value
+    # references.
+    print(f"\nFMUs ({args.fmu_dir}), with the GUID and the value reference (vr) of each "
+          "variable; range: [ ] includes the bound, ( ) excludes it:")
+    header = ("causality", "name", "vr", "type", "default", "unit", "range", "description")
     for name, path in build_all(args.fmu_dir).items():
         md = model_description(path)
-        print(f"  {name}: {_first_sentence(md.description or '')}")
-        for causality in ("parameter", "input", "output"):
-            for v in md.modelVariables:
-                if v.causality == causality:
-                    unit = unit_of(v) or "-"
-                    print(f"    {causality:9s} {v.name:20s} {v.type:7s} {unit:10s} "
-                          f"{v.description or ''}")
+        print(_wrapped(f"  {name}: ", md.description or "", width))
+        print(f"    GUID {md.guid}")
+        rows = _variable_rows(path)
+        widths = [max(len(row[i]) for row in (header, *rows)) for i in range(7)]
+        for row in (header, *rows):
+            lead = "    " + " ".join(f"{cell:{w}s}" for cell, w in zip(row, widths)) + " "
+            print(_wrapped(lead, row[7], max(width, len(lead) + 40)))
     return 0
 
 
@@ -228,8 +278,10 @@ def _report_written(report: Path, started: float) -> None:
 def _sensors(args) -> int:
     from passive_arm.studies.sensors import run_sensors
 
-    run_sensors(args.out, args.fmu_dir, args.overrides, stop_time=args.stop_time,
-                progress=_progress_wanted(args), log=_log(args))
+    started = time.perf_counter()
+    report = run_sensors(args.out, args.fmu_dir, args.overrides, stop_time=args.stop_time,
+                         progress=_progress_wanted(args), log=_log(args))
+    _report_written(report, started)
     return 0
 
 
@@ -269,17 +321,25 @@ def _sweep(args) -> int:
 def _export_ssp(args) -> int:
     from passive_arm.interop.export import export_ssp_command
 
-    print(export_ssp_command(args.scenario, args.overrides, args.fmu_dir, args.out,
-                             DEFAULT_OUT, warn=_warn(args)))
+    _exported(args, export_ssp_command(args.scenario, args.overrides, args.fmu_dir,
+                                       args.out, DEFAULT_OUT, warn=_warn(args)))
     return 0
 
 
 def _export_fmu(args) -> int:
     from passive_arm.interop.export import export_fmu_command
 
-    print(export_fmu_command(args.scenario, args.overrides, args.fmu_dir, args.out,
-                             DEFAULT_OUT, warn=_warn(args)))
+    _exported(args, export_fmu_command(args.scenario, args.overrides, args.fmu_dir,
+                                       args.out, DEFAULT_OUT, warn=_warn(args)))
     return 0
+
+
+def _exported(args, text: str) -> None:
+    """An export's summary: its last line names the file written."""
+    *details, last = text.splitlines()
+    if details:
+        _summary(args, "\n".join(details))
+    print(last)
 
 
 def _warn(args):

@@ -4,6 +4,7 @@ import json
 import textwrap
 
 import pytest
+from fmpy import read_model_description
 
 from support.toys import build_toys
 from passive_arm.cli import build_parser, main
@@ -107,11 +108,26 @@ def test_list_and_build(in_tmp, capsys):
     again = capsys.readouterr().out
     assert "PassiveArm (Python, FMI 2.0): built/PassiveArm.fmu (up to date)" in again
     assert ": 0 built, " in again.splitlines()[-1]
+    assert main(["build", "--out", "built", "--quiet"]) == 0
+    assert capsys.readouterr().out.splitlines() == [again.splitlines()[-1]]
     assert main(["list", "--fmu-dir", "built"]) == 0
     listing = capsys.readouterr().out
     assert "paper_afsc" in listing and "direct" in listing
     assert "PassiveArm" in listing and "SlidingController" in listing
-    assert any(line.split()[:2] == ["input", "payload_mass"] for line in listing.splitlines())
+    lines = listing.splitlines()
+    assert any(line.split()[:2] == ["input", "payload_mass"] for line in lines)
+    # Each variable with its default, unit and declared range, in aligned columns.
+    m3 = next(line for line in lines if line.split()[:2] == ["parameter", "m3"])
+    assert m3.split()[2:7] == ["5", "Real", "0.65", "kg", "(0,"] and "+inf)" in m3
+    law = next(line for line in lines if line.split()[:2] == ["parameter", "law"])
+    assert law.split()[2:7] == ["0", "Integer", "2", "-", "[0,"] and "2]" in law
+    guid = read_model_description(str(in_tmp / "built" / "PassiveArm.fmu")).guid
+    assert f"\n    GUID {guid}\n" in listing
+    header = next(line for line in reversed(lines[:lines.index(m3)])
+                  if line.split()[:2] == ["causality", "name"])
+    assert m3.index("kg") == header.index("unit") and m3.index("(0,") == header.index("range")
+    # Descriptions are wrapped, never cut.
+    assert not any(line.endswith("...") for line in lines)
     assert sorted(p.name for p in in_tmp.iterdir()) == ["built"]
 
 
@@ -177,3 +193,22 @@ def test_an_integral_real_is_the_integer(in_tmp, capsys):
                  "--set", "experiment.stop_time=12.05", "--out", "seeded"]) == 0
     record = json.loads((in_tmp / "seeded" / "run.json").read_text())
     assert record["status"] == "ok"
+
+
+def test_the_sensors_study_ends_with_one_report_line_quiet_or_not(in_tmp, capsys,
+                                                                  monkeypatch):
+    from passive_arm.studies import sensors
+
+    def study(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False, log=None):
+        report = in_tmp / "report.md"
+        if log:
+            log("CSMC + ideal: tracked")
+        return report
+
+    monkeypatch.setattr(sensors, "run_sensors", study)
+    for quiet, progress in (([], ["CSMC + ideal: tracked"]), (["--quiet"], [])):
+        assert main(["sensors", *quiet]) == 0
+        captured = capsys.readouterr()
+        (line,) = captured.out.splitlines()
+        assert line.startswith(f"report: {in_tmp / 'report.md'} (")
+        assert captured.err.splitlines() == progress

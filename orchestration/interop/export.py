@@ -52,8 +52,8 @@ def export_ssp_command(scenario_name, overrides, fmu_dir, out: Path | None, defa
 def export_fmu_command(scenario_name, overrides, fmu_dir, out: Path | None, default_dir,
                        warn=None) -> str:
     """Write the scenario's closed loop as one FMU at ``out`` (default
-    ``default_dir/ClosedLoop.fmu``); a summary (one line, plus one per event the host has
-    to apply)."""
+    ``default_dir/ClosedLoop.fmu``); a summary: a line per event the host has to apply,
+    then the line naming the file."""
     from fmpy import read_model_description
 
     from passive_arm.interop.container import export_closed_loop_fmu
@@ -66,10 +66,11 @@ def export_fmu_command(scenario_name, overrides, fmu_dir, out: Path | None, defa
         scenario, fmu_paths, out if out is not None else Path(default_dir) / "ClosedLoop.fmu")
     free = [v.name for v in read_model_description(str(path)).modelVariables
             if v.causality == "input"]
-    lines = [f"{scenario.name}: closed loop of {', '.join(scenario.components)} -> {path}; "
-             f"free inputs: {', '.join(free) or 'none'}"]
+    lines = []
     for event in scenario.events:
         changes = ", ".join(f"{k} = {v}" for k, v in event.values.items())
-        lines.append(f"  event at t = {event.time:g} s is not in the FMU: the host sets "
+        lines.append(f"event at t = {event.time:g} s is not in the FMU: the host sets "
                      f"{changes}")
+    lines.append(f"{scenario.name}: closed loop of {', '.join(scenario.components)} -> "
+                 f"{path}; free inputs: {', '.join(free) or 'none'}")
     return "\n".join(lines)

@@ -86,8 +86,10 @@ def run_colours(keys) -> dict:
 
 def wrap_title(title: str, width_in: float, fontsize: float = TITLE_FONTSIZE) -> str:
     """``title`` broken into lines that fit a figure ``width_in`` inches wide (a long
-    title would otherwise be cut at the figure's edge)."""
-    return textwrap.fill(title, int(width_in * 72.0 / (CHARACTER_WIDTH_EM * fontsize)))
+    title would otherwise be cut at the figure's edge); a hyphenated word
+    ("end-effector") stays on one line."""
+    return textwrap.fill(title, int(width_in * 72.0 / (CHARACTER_WIDTH_EM * fontsize)),
+                         break_on_hyphens=False)
 
 
 def event_labels(result) -> list[tuple[float, str]]:
@@ -244,9 +246,9 @@ def write_figures(result, out_dir, label: str | None = None) -> list[Path]:
     params = ((scenario or {}).get("components", {}).get("controller", {})
               .get("parameters", {})) if isinstance(scenario, dict) else {}
     if point_to_point and _has(sig, "plant.q1", "plant.q2", "plant.q3"):
-        fig, ax = _new_axes(f"Point-to-point: joints, their targets (dotted) and the "
-                            f"reference of the joint being positioned (dashed), "
-                            f"{label}{suffix}", "angle (rad)")
+        fig, ax = _new_axes(f"Joints, their targets (dotted) and the reference of the "
+                            f"joint being positioned (dashed), {label}{suffix}",
+                            "angle (rad)")
         for i in (1, 2, 3):
             ax.plot(*envelope(t, sig[f"plant.q{i}"]), linewidth=0.9, label=f"q{i}",
                     color=JOINT_COLOURS[i])

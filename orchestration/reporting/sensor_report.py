@@ -129,7 +129,8 @@ class FigureData:
 
 def write_figures(data: dict, settings: list, laws, out_dir: Path) -> list[Path]:
     """One figure per controller: true error and torque over the run, and the torque over
-    :data:`ZOOM_S` s after the payload change; a line per drawn setting."""
+    :data:`ZOOM_S` s from three quarters of the run (after the payload change, settled); a
+    line per drawn setting, one legend below the panels."""
     paths = []
     for spec in laws:
         mine = [(s, data[spec.label, s.key]) for s in settings if (spec.label, s.key) in data]
@@ -142,8 +143,9 @@ def write_figures(data: dict, settings: list, laws, out_dir: Path) -> list[Path]
         window = (start, min(end, start + ZOOM_S))
         for setting, d in mine:
             # The references (no sensor, ideal) in black, drawn over the encoders.
+            # The encoders half transparent: the clean one stays visible under the noisy.
             style = ({"color": "black", "zorder": 3} if setting.key in REFERENCE_KEYS
-                     else {})
+                     else {"alpha": 0.75})
             axes[0].plot(*envelope(d.time, d.error), linewidth=0.7, label=setting.label,
                          **style)
             axes[1].plot(*envelope(d.time, d.torque), linewidth=0.7, label=setting.label,
@@ -156,12 +158,14 @@ def write_figures(data: dict, settings: list, laws, out_dir: Path) -> list[Path]
         for ax, title in zip(axes, titles):
             ax.set_ylabel(title, fontsize=8)
             ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=7, loc="upper right")
         axes[0].set_yscale("symlog", linthresh=1e-3)
         axes[-1].set_xlabel("time (s)")
         axes[0].set_title(f"{spec.label}: sensing at {mine[-1][0].label.split(',')[0]}",
                           fontsize=10)
         axes[0].set_xlim(axes[1].get_xlim())
+        # Below the panels, where it hides no data.
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
+                   ncols=min(len(mine), 2), fontsize=8)
         paths.append(save_figure(fig, Path(out_dir) / f"{spec.role}_sensors.png"))
     return paths
 
@@ -303,7 +307,7 @@ def findings(runs: list[SensorRun], layout: Layout, identical: dict) -> list[str
                 f"{'/'.join(fmt(c) for c, _ in layout.cutoffs)} Hz): RMS speed error "
                 f"{_series(by, 'csmc', cut_keys, speed_error)} rad/s; CSMC's RMS true "
                 f"error after the payload change {_series(by, 'csmc', cut_keys, after_rms)} "
-                "rad; torque power above the cut-off, AFSC paper constants "
+                f"rad; torque power above {HF_CUTOFF_HZ:g} Hz, AFSC paper constants "
                 f"{_series(by, 'afsc', cut_keys, hf)}, tuned "
                 f"{_series(by, 'afsc_tuned', cut_keys, hf)}.")
     return lines
@@ -311,26 +315,36 @@ def findings(runs: list[SensorRun], layout: Layout, identical: dict) -> list[str
 
 def _lag_line(by, layout: Layout, keys) -> str:
     """The filtered difference's lag as the CSMC's error floor: its group delay 1/(2π f_c)
-    times the reference's peak acceleration A ω², over λ, against the measured peaks."""
+    times the reference's peak acceleration A ω², over λ, against the measured peaks; whether
+    the two finest resolutions' peaks show the floor (the finer within a factor 2 of the
+    coarser) is decided from them."""
     clean = layout.grid.get("filtered", ([], []))[0]
-    runs = [by.get(("csmc", k)) for k in clean if k in keys]
-    runs = [r for r in runs if r is not None and r.status == "ok"]
-    if not runs:
+    pairs = [(c, by.get(("csmc", k))) for c, k in zip(layout.resolutions, clean) if k in keys]
+    pairs = [(c, r) for c, r in pairs if r is not None and r.status == "ok"]
+    if len(pairs) < 2:
         return ""
-    params = runs[0].scenario["components"]["controller"]["parameters"]
+    params = pairs[0][1].scenario["components"]["controller"]["parameters"]
     amplitude = float(params.get("ref_amplitude", math.nan))
     omega = float(params.get("ref_frequency", math.nan))
     lam = float(params.get("lambda_s", math.nan))
     delay = 1.0 / (2.0 * math.pi * layout.cutoff)
     floor = delay * amplitude * omega ** 2 / lam
-    peaks = " / ".join(fmt(after_last_event(r.metrics)["max_abs_error"]) for r in runs)
-    return (f"- With the filtered difference the CSMC's error has a floor that resolution "
-            f"does not lower: the filter's group delay 1/(2 pi f_c) = {fmt(delay * 1e3)} ms "
-            f"lags the measured speed by about {fmt(delay * amplitude * omega ** 2)} rad/s "
-            f"at the reference's peak acceleration A w^2 = {fmt(amplitude * omega ** 2)} "
-            f"rad/s2, which S = e' + lambda e turns into |e| of about {fmt(floor)} rad "
-            f"(lambda = {fmt(lam)} 1/s); measured max |e| after the payload change: "
-            f"{peaks} rad at {'/'.join(counts_text(c) for c in layout.resolutions)} counts.")
+    peaks = [after_last_event(r.metrics)["max_abs_error"] for _, r in pairs]
+    (coarse, _), (fine, _) = pairs[-2:]
+    levelled = peaks[-1] >= 0.5 * peaks[-2]
+    trend = (f"stops falling with resolution ({counts_text(coarse)} -> {counts_text(fine)} "
+             f"counts: max |e| after the payload change {fmt(peaks[-2])} -> "
+             f"{fmt(peaks[-1])} rad)" if levelled else
+             f"still falls with resolution ({counts_text(coarse)} -> {counts_text(fine)} "
+             f"counts: {fmt(peaks[-2])} -> {fmt(peaks[-1])} rad), no floor reached")
+    return (f"- With the filtered difference the CSMC's error {trend}. The estimate of the "
+            f"floor: the filter's group delay 1/(2 pi f_c) = {fmt(delay * 1e3)} ms lags the "
+            f"measured speed by about {fmt(delay * amplitude * omega ** 2)} rad/s at the "
+            f"reference's peak acceleration A w^2 = {fmt(amplitude * omega ** 2)} rad/s2, "
+            f"which S = e' + lambda e turns into |e| of about {fmt(floor)} rad (lambda = "
+            f"{fmt(lam)} 1/s); measured max |e| after the payload change: "
+            f"{' / '.join(fmt(p) for p in peaks)} rad at "
+            f"{'/'.join(counts_text(c) for c, _ in pairs)} counts.")
 
 
 # -- the claims: the study's table and the paper report's lines ------------------------------
@@ -435,7 +449,8 @@ def write_report(out_dir: Path, runs: list[SensorRun], settings: list, figures: 
     lines += ["## What changes (computed)", "", *findings(runs, layout, identical), ""]
     lines += ["## Figures", "",
               "Per controller: the true error, the torque command, and the torque over "
-              f"{ZOOM_S:g} s after the payload change, with the ideal sensor and the "
+              f"{ZOOM_S:g} s from three quarters of the run (after the payload change, "
+              "settled; single controller samples visible), with the ideal sensor and the "
               "filtered-speed encoder at the realistic resolution, clean and with the "
               "realistic noise and delay.", "", *(f"![{Path(f).stem}]({f})" for f in figures),
               ""]

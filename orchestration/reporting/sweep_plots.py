@@ -12,8 +12,14 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
+from passive_arm.reporting.plots import wrap_title
+
 # A positive parameter spanning more than this ratio is drawn on a log axis.
 LOG_AXIS_RATIO = 50.0
+FIGSIZE_IN = (6.4, 4.2)
+TITLE_FONTSIZE = 10
+LABEL_FONTSIZE = 10
+LEGEND_FONTSIZE = 8
 
 
 def plot_metric(series: dict, path: Path, title: str, x_label: str, y_label: str,
@@ -28,11 +34,12 @@ def plot_metric(series: dict, path: Path, title: str, x_label: str, y_label: str
         or one of ``categories``.
     path : Path
     title, x_label, y_label : str
+        Wrapped onto several lines when long.
     legend_title : str, optional
     categories : list of str, optional
         The x values of a categorical parameter, in axis order.
     """
-    figure = Figure(figsize=(6.4, 4.2), layout="constrained")
+    figure = Figure(figsize=FIGSIZE_IN, layout="constrained")
     ax = figure.add_subplot()
     xs_all = []
     for name, points in series.items():
@@ -51,11 +58,14 @@ def plot_metric(series: dict, path: Path, title: str, x_label: str, y_label: str
         ax.set_xticks(range(len(categories)), categories)
     elif xs_all and min(xs_all) > 0 and max(xs_all) / min(xs_all) > LOG_AXIS_RATIO:
         ax.set_xscale("log")
-    ax.set_xlabel(x_label)
-    ax.set_ylabel(y_label)
-    ax.set_title(title, fontsize=10)
+    # Wrapped to the axes they run along (the y label along the height), never cut.
+    width, height = FIGSIZE_IN
+    ax.set_xlabel(wrap_title(x_label, width, LABEL_FONTSIZE), fontsize=LABEL_FONTSIZE)
+    ax.set_ylabel(wrap_title(y_label, height, LABEL_FONTSIZE), fontsize=LABEL_FONTSIZE)
+    ax.set_title(wrap_title(title, width, TITLE_FONTSIZE), fontsize=TITLE_FONTSIZE)
     if series:
-        ax.legend(title=legend_title, fontsize=8)
+        ax.legend(title=legend_title and wrap_title(legend_title, width / 2, LEGEND_FONTSIZE),
+                  fontsize=LEGEND_FONTSIZE, title_fontsize=LEGEND_FONTSIZE)
     ax.grid(True, alpha=0.3)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -63,4 +73,5 @@ def plot_metric(series: dict, path: Path, title: str, x_label: str, y_label: str
     figure.savefig(partial, dpi=110)
     partial.replace(path)
     return path
+
 

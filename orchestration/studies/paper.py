@@ -81,8 +81,9 @@ def load(name: str, overrides=(), stop_time: float | None = None):
 
     Shortening keeps the shape of the experiment (the payload change at the same fraction
     of the run), which an ``experiment.stop_time`` override alone cannot: an event after
-    the stop time is an error. A description that states the full run's times (its
-    length, an event's time) is prefixed with the times of this run.
+    the stop time is an error. Where the description states the full run's times (its
+    length, an event's time), each is followed by this run's (``24 s [here 4 s]``), so
+    the report's scenario paragraph tells the times that ran.
     """
     scenario = load_scenario(name, overrides)
     if stop_time is None:
@@ -93,18 +94,18 @@ def load(name: str, overrides=(), stop_time: float | None = None):
     scale = stop_time / data["experiment"]["stop_time"]
     data["experiment"]["stop_time"] = stop_time
     step = data["experiment"]["step"]
-    moved = []
+    shortened = {scenario.stop_time: stop_time}
     for event in data["events"]:
         # On the step grid, where the master fires events anyway.
         full_time, event["time"] = event["time"], round(event["time"] * scale / step) * step
-        moved.append(f", its event at t = {full_time:g} s moved to t = {event['time']:g} s")
-    full_times = [scenario.stop_time, *(event.time for event in scenario.events)]
-    if any(re.search(rf"(?<![\d.]){re.escape(f'{t:g}')} s\b", scenario.description)
-           for t in full_times):
+        shortened.setdefault(full_time, event["time"])
+    pattern = "|".join(rf"(?<![\d.]){re.escape(f'{t:g}')} s\b" for t in shortened)
+    if re.search(pattern, scenario.description):
         data["experiment"]["description"] = (
-            f"This run is shortened to {stop_time:g} s{''.join(moved)} (--stop-time); the "
-            f"times below are those of the full {scenario.stop_time:g} s run. "
-            + scenario.description)
+            f"Shortened by --stop-time to {stop_time:g} s: each time of the full "
+            "experiment below is followed by this run's in brackets. "
+            + re.sub(pattern, lambda match: f"{match[0]} [here "
+                     f"{shortened[float(match[0][:-2])]:g} s]", scenario.description))
     return Scenario.from_dict(data, scenario.source, scenario.origins)
 
 
@@ -200,7 +201,8 @@ def realistic_sensing(entries: list[RunEntry], out_dir: Path, fmu_dir: Path, ove
         run = run_sensed(scenario, out_dir / SENSING_FOLDER / scenario.name, fmu_dir,
                          progress=progress)
         if log:
-            log(f"{spec.label}, realistic sensing: {run.status}, {run.wall_time_s:.2f} s wall")
+            log(f"{spec.label}, realistic sensing: {run.metrics['verdict']}, "
+                f"{run.wall_time_s:.2f} s wall")
         sensed[spec.role] = (run.metrics,
                              scenario.components["controller"].parameters)
     csmc = next(e for e in entries if e.role == "csmc")
@@ -248,7 +250,8 @@ def tune_afsc(out_dir: Path, fmu_dir: Path, overrides=(), gammas=TUNE_GAMMAS,
                                                    for i in range(1, 6)]
         scenario = load("paper_afsc", [*overrides, *point], stop_time)
         result = run(scenario, fmu_dir, progress=progress, build=False)
-        w = compute_metrics(result, scenario.to_dict())["windows"]["whole"]
+        metrics = compute_metrics(result, scenario.to_dict())
+        w = metrics["windows"]["whole"]
         hf = w["hf_share_u"]
         eligible = (result.status == "ok" and hf is not None and math.isfinite(hf)
                     and hf <= CHATTER_HF_SHARE_MAX)
@@ -256,7 +259,7 @@ def tune_afsc(out_dir: Path, fmu_dir: Path, overrides=(), gammas=TUNE_GAMMAS,
                      "iae": w["iae"], "rms_error": w["rms_error"], "hf_share_u": hf,
                      "tv_u": w["tv_u"], "max_abs_u": w["max_abs_u"], "eligible": eligible})
         log(f"tuning {number}/{len(points)}, gamma = {gamma:g}, width = {width:g} rad/s: "
-            f"{result.status}, IAE {w['iae']:.4g} rad·s, {result.wall_time_s:.2f} s wall")
+            f"{metrics['verdict']}, IAE {w['iae']:.4g} rad·s, {result.wall_time_s:.2f} s wall")
     candidates = [r for r in rows if r["eligible"]]
     best = min(candidates, key=lambda r: r["iae"]) if candidates else None
     out_dir.mkdir(parents=True, exist_ok=True)

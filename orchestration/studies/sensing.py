@@ -91,7 +91,7 @@ def encoder_setting(counts: int, speed: str = "filtered", noise_std: float = 0.0
 DIRECT = SensorSetting("direct", "direct (the paper's)", "direct")
 IDEAL = SensorSetting("ideal", "IdealSensor", "ideal")
 REALISTIC = SensorSetting("realistic", "realistic encoder", REALISTIC_FRAGMENT)
-"""The ``encoder_realistic`` fragment: 4096 counts, 20 Hz filtered difference, 1e-4 rad
+"""The ``encoder_realistic`` fragment: 4096 counts, 10 Hz filtered difference, 1e-4 rad
 noise, one sample of delay."""
 
 

@@ -23,12 +23,12 @@ claims decided again by the paper report's rules for each setting, and computed 
 
 from __future__ import annotations
 
-import time as wall_clock
 from pathlib import Path
 
 import numpy as np
 
 from passive_arm.engine.scenario import FRAGMENT_DIRS
+from passive_arm.reporting.metrics import verdict
 from passive_arm.reporting.sensor_report import (FigureData, Layout, SensorRun,
                                                  write_figures, write_report)
 from passive_arm.studies.paper import BASE_SCENARIO, PAPER_RUNS, load
@@ -136,20 +136,22 @@ def run_sensors(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False, 
     out_dir, fmu_dir = Path(out_dir), Path(fmu_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     log = log or (lambda _message: None)
-    started = wall_clock.perf_counter()
     settings = study_settings() if settings is None else list(settings)
     drawn = {s.key for s in figure_settings(settings)}
     runs, figure_data, identical = [], {}, {}
     direct_results = {}
-    build = True
+    # The first run of each new set of models builds what is missing or stale (the first
+    # setting, the direct connection, has no sensor FMU).
+    built = set()
     for setting in settings:
         for spec in laws:
             scenario = load(spec.scenario, [*overrides, *setting.all_overrides], stop_time)
             folder = out_dir / "runs" / f"{scenario.name}-{setting.key}"
             keep = setting.key in drawn
+            models = {c.fmu for c in scenario.components.values()}
             sensed = run_sensed(scenario, folder, fmu_dir, results=keep, progress=progress,
-                                build=build)
-            build = False
+                                build=not models <= built)
+            built |= models
             result = sensed.result
             runs.append(SensorRun(spec.label, spec.role, setting, scenario.to_dict(),
                                   str(folder.relative_to(out_dir)), sensed.status,
@@ -161,7 +163,9 @@ def run_sensors(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False, 
             elif setting.key == IDEAL.key and spec.label in direct_results:
                 identical[spec.label] = _largest_difference(direct_results.pop(spec.label),
                                                             result)
-            log(f"{spec.label} + {setting.label}: {sensed.status}, "
+            outcome = (sensed.metrics["verdict"] if sensed.metrics
+                       else verdict({"status": sensed.status}))
+            log(f"{spec.label} + {setting.label}: {outcome}, "
                 f"{sensed.wall_time_s:.2f} s wall")
     direct_results.clear()
     figures = write_figures(figure_data, [s for s in settings if s.key in drawn], laws,
@@ -177,5 +181,4 @@ def run_sensors(out_dir, fmu_dir, overrides=(), stop_time=None, progress=False, 
                           base.description, preamble, layout(),
                           (REALISTIC.sensor, realistic.to_dict()["components"][SENSOR]),
                           sorted(p.stem for p in FRAGMENT_DIRS[SENSOR].glob("*.toml")))
-    log(f"report: {report} ({wall_clock.perf_counter() - started:.1f} s)")
     return report

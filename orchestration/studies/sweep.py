@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from passive_arm.engine.progress import ProgressLine
-from passive_arm.studies.sweep_file import (CSV_NAME, JSON_NAME, RunSpec, Sweep,
-                                            SweepFileError, expand_runs, csv_columns,
+from passive_arm.studies.sweep_file import (CSV_NAME, JSON_NAME, SCENARIO_PARAMETER,
+                                            RunSpec, Sweep, SweepFileError, expand_runs, csv_columns,
                                             format_value, group_order, group_values,
                                             load_sweep, parse_number)
 
@@ -214,9 +214,12 @@ def summarise(sweep: Sweep, rows: list[dict]) -> dict:
     return summary
 
 
-def format_summary(sweep: Sweep, summary: dict) -> str:
+def format_summary(sweep: Sweep, summary: dict, scenario=None) -> str:
     """The summary as a text table, one line per group and metric (``lost``: runs that
-    lost control, by the verdict rule under the table)."""
+    lost control), and the verdict rule under it; a group of an enumerated parameter by
+    its meaning (:func:`value_label`, with a resolved ``scenario`` of the sweep)."""
+    from passive_arm.reporting.metrics import VERDICT_CONTROL_LOST, VERDICT_RULE
+
     title = sweep.group or "group"
     header = (f"{title:<24} {'runs':>5} {'failed':>6} {'lost':>5}  {'metric':<32} {'n':>4} "
               f"{'mean':>11} {'min':>11} {'max':>11}")
@@ -228,10 +231,13 @@ def format_summary(sweep: Sweep, summary: dict) -> str:
     for name, entry in summary.items():
         for i, metric in enumerate(sweep.metrics):
             s = entry["metrics"][metric]
-            lead = (f"{name:<24} {entry['runs']:>5} {entry['failed']:>6} "
+            shown = value_label(sweep.group, name, scenario) if sweep.group else name
+            lead = (f"{shown:<24} {entry['runs']:>5} {entry['failed']:>6} "
                     f"{entry['control_lost']:>5}" if i == 0 else " " * 43)
             lines.append(f"{lead}  {metric:<32} {s['n']:>4} {number(s['mean'])} "
                          f"{number(s['min'])} {number(s['max'])}")
+    lines.append(f"lost: completed runs with the verdict {VERDICT_CONTROL_LOST!r} (verdict "
+                 f"rule: {VERDICT_RULE})")
     return "\n".join(lines)
 
 
@@ -260,30 +266,137 @@ def _categories(sweep: Sweep, parameter: str, rows: list[dict]) -> list[str] | N
     return order + sorted(set(texts) - set(order))
 
 
-def write_figures(sweep: Sweep, rows: list[dict], out_dir: Path) -> list[Path]:
+EXPERIMENT_LABELS = {"stop_time": "run length", "step": "communication step",
+                     "record_interval": "recording interval"}
+"""``experiment.<key>`` parameters a figure axis names for people (all in seconds)."""
+FRAGMENT_LABELS = {SCENARIO_PARAMETER: "base scenario", "actuator": "actuator model",
+                   "sensor": "sensor model"}
+
+
+def _with_unit(text: str, unit: str) -> str:
+    return f"{text} ({unit})" if unit else text
+
+
+def parameter_label(parameter: str, scenario=None, fmu_files: dict | None = None) -> str:
+    """A swept parameter's name for people, from the model description of the FMU it sets
+    (description and unit) and the scenario (the time of the event it changes).
+
+    ``plant.m3`` -> "end-effector mass at the tip, without payload, plant.m3 (kg)";
+    ``events.0.plant.payload_mass`` -> "payload added to the end-effector mass m3,
+    plant.payload_mass from t = 12 s (kg)"; ``experiment.step`` -> "communication step,
+    experiment.step (s)". A parameter the metadata does not describe stays as given.
+
+    Parameters
+    ----------
+    parameter : str
+        As a sweep file names it (a ``load_scenario`` override key, or ``scenario``).
+    scenario : Scenario, optional
+        A resolved scenario of the sweep.
+    fmu_files : dict, optional
+        Component -> ``.fmu`` path of that scenario.
+    """
+    from passive_arm.engine.fmi import variable_metadata
+
+    if parameter in FRAGMENT_LABELS:
+        return FRAGMENT_LABELS[parameter]
+    parts = parameter.split(".")
+    if parts[0] == "experiment" and len(parts) == 2 and parts[1] in EXPERIMENT_LABELS:
+        return f"{EXPERIMENT_LABELS[parts[1]]}, {parameter} (s)"
+    if parts[0] == "events" and len(parts) == 3 and parts[2] == "time":
+        return f"time of event {parts[1]}, {parameter} (s)"
+    when = ""
+    if parts[0] == "events" and len(parts) == 4:
+        endpoint = ".".join(parts[2:])
+        times = sorted({e.time for e in getattr(scenario, "events", ())
+                        if endpoint in e.values})
+        when = f" from t = {times[0]:g} s" if len(times) == 1 else f" (event {parts[1]})"
+        parts = parts[2:]
+    if len(parts) != 2 or parts[0] in ("experiment", "components", "events"):
+        return parameter
+    unit, description = variable_metadata(fmu_files or {}, ".".join(parts))
+    name = ".".join(parts) + when
+    return _with_unit(f"{description}, {name}" if description else name, unit)
+
+
+def value_label(parameter: str, text: str, scenario=None) -> str:
+    """A swept value for people: an enumerated parameter's code by its meaning
+    (``controller.law`` "2" -> "AFSC (2)", :data:`~passive_arm.reporting.report.CHOICE_NAMES`),
+    anything else as written."""
+    from passive_arm.reporting.report import CHOICE_NAMES
+
+    component, _, name = parameter.partition(".")
+    fmu = getattr(getattr(scenario, "components", {}).get(component), "fmu", None)
+    enumeration = CHOICE_NAMES.get(fmu, {}).get(name)
+    number = parse_number(text)
+    if enumeration is None or not number.is_integer():
+        return text
+    declared, meanings = enumeration
+    code = int(number)
+    return f"{meanings[declared.allowed.index(code)]} ({code})" \
+        if code in declared.allowed else text
+
+
+def _first_scenario(sweep: Sweep):
+    """The scenario of the first run that loads (None if none does)."""
+    for spec in expand_runs(sweep):
+        resolved = _resolve(sweep, spec)
+        if not isinstance(resolved, ValueError):
+            return resolved
+    return None
+
+
+def _axis_labels(sweep: Sweep, parameters: list[str], scenario, fmu_dir: Path | None
+                 ) -> dict:
+    """:func:`parameter_label` of each parameter, by ``scenario`` and its FMUs in
+    ``fmu_dir`` (when they are there)."""
+    from passive_arm.engine.system import resolve_fmus
+
+    fmu_files = None
+    if scenario is not None and fmu_dir is not None:
+        try:
+            fmu_files = resolve_fmus(scenario, fmu_dir, build=False)
+        except ValueError:
+            pass  # a file not there: the bare names are still true
+    return {p: parameter_label(p, scenario, fmu_files) for p in parameters}
+
+
+def write_figures(sweep: Sweep, rows: list[dict], out_dir: Path,
+                  fmu_dir: Path | None = None) -> list[Path]:
     """Every metric against every plotted parameter, one line per group, into
-    ``out_dir``; the PNG paths."""
+    ``out_dir``; the PNG paths. Axes and titles name metrics by
+    :func:`~passive_arm.reporting.metrics.metric_label` and parameters by
+    :func:`parameter_label` (with the FMUs of ``fmu_dir``, when given)."""
+    from passive_arm.reporting.metrics import metric_label
     from passive_arm.reporting.sweep_plots import plot_metric
 
     ok = {metric: [row for row in rows if row["status"] == "ok"
                    and math.isfinite(parse_number(row[metric]))] for metric in sweep.metrics}
     failed = sum(row["status"] != "ok" for row in rows)
     figures = []
+    parameters = plotted_parameters(sweep)
+    scenario = _first_scenario(sweep)
+    labels = _axis_labels(sweep, [*parameters, *([sweep.group] if sweep.group else [])],
+                          scenario, fmu_dir)
     for metric in sweep.metrics:
         groups: dict[str, list[dict]] = {}
         for row in ok[metric]:
             groups.setdefault(row["group"], []).append(row)
-        for parameter in plotted_parameters(sweep):
+        for parameter in parameters:
             categories = _categories(sweep, parameter, ok[metric])
             series = {name: [(row[parameter] if categories is not None
                               else parse_number(row[parameter]), parse_number(row[metric]))
                              for row in groups[name]]
                       for name in group_order(sweep, groups)}
-            title = (f"{sweep.name}: {metric} vs {parameter}"
+            if sweep.group:
+                series = {value_label(sweep.group, name, scenario): points
+                          for name, points in series.items()}
+            y_label = metric_label(metric)
+            title = (f"{sweep.name}: {y_label} against {labels[parameter]}"
                      + (f" ({failed} failed runs not shown)" if failed else ""))
             figures.append(plot_metric(
                 series, Path(out_dir) / f"{_file_stem(metric)}__vs__{_file_stem(parameter)}.png",
-                title=title, x_label=parameter, y_label=metric, legend_title=sweep.group,
+                title=title, x_label=labels[parameter], y_label=y_label,
+                legend_title=labels.get(sweep.group),
                 categories=categories))
     return figures
 
@@ -603,7 +716,7 @@ def _run_sweep(sweep, out_dir, workers, scheduler, resume, progress, fmu_dir, ta
     rows = list({row["run_id"]: row for row in read_rows(csv_path)
                  if row["run_id"] in ids}.values())
     summary = summarise(sweep, rows)
-    figures = write_figures(sweep, rows, out_dir / FIGURES_DIR)
+    figures = write_figures(sweep, rows, out_dir / FIGURES_DIR, fmu_dir)
     wall_s = time.perf_counter() - started
     rate = len(requests) / compute_s * 60.0 if compute_s > 0 else math.nan
     n_failed = sum(row["status"] != "ok" for row in rows)
@@ -616,4 +729,4 @@ def _run_sweep(sweep, out_dir, workers, scheduler, resume, progress, fmu_dir, ta
     _write_json(json_path, record)
     return SweepSummary(runs=len(rows), failed=n_failed, executed=executed,
                         wall_time_s=wall_s, runs_per_minute=rate, out_dir=out_dir,
-                        table=format_summary(sweep, summary))
+                        table=format_summary(sweep, summary, _first_scenario(sweep)))

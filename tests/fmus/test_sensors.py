@@ -3,6 +3,7 @@ previous readings and stream position, bad parameters fail initialisation naming
 the IdealSensor FMU in the loop changes no result of any paper scenario (every recorded
 signal bit-identical to the direct connection, and so the paper report's numbers)."""
 
+import json
 import math
 
 import numpy as np
@@ -144,3 +145,69 @@ def test_sensor_fragments_select_by_name_model_identifier_and_user_file(tmp_path
         '"controller.brake3_cmd -> plant.brake3", "plant.q3 -> controller.q3"]\n')
     with pytest.raises(ScenarioError, match="controller.q3 is connected twice"):
         load_scenario(tmp_path / "twice.toml")
+
+
+def test_sensor_in_a_scenario_file_equals_the_set_override_and_the_command_line(
+        tmp_path, fmu_dir, capsys):
+    """``sensor = "encoder"`` in a file, ``--set sensor=encoder`` and the CLI's ``--set``
+    give one scenario; combined with an actuator fragment, both are in the loop."""
+    from passive_arm.cli import main
+    from passive_arm.engine.scenario import load_scenario
+
+    (tmp_path / "mine.toml").write_text('extends = "paper_afsc"\nsensor = "encoder"\n')
+    in_file = load_scenario(tmp_path / "mine.toml").to_dict()
+    by_set = load_scenario("paper_afsc", ["sensor=encoder"]).to_dict()
+    assert in_file["components"] == by_set["components"]
+    assert in_file["connections"] == by_set["connections"]
+    assert in_file["components"]["sensor"]["fmu"] == "EncoderSensor"
+    out = tmp_path / "run"
+    assert main(["run", "paper_afsc", "--set", "sensor=encoder", "--set", "actuator=dc_motor",
+                 "--set", "experiment.stop_time=12.01", "--fmus", str(fmu_dir), "--out",
+                 str(out), "--quiet"]) == 0
+    run_json = json.loads((out / "run.json").read_text())
+    components = run_json["scenario"]["components"]
+    assert components["sensor"]["fmu"] == "EncoderSensor"
+    assert components["actuator"]["fmu"] == "DCMotor"
+    assert "sensor.q3_meas -> controller.q3" in run_json["scenario"]["connections"]
+
+
+@pytest.mark.parametrize("override, text", [
+    ("sensor.counts_per_rev_3=0",
+     "components.sensor.parameters.counts_per_rev_3 = 0 is outside the range of "
+     "counts_per_rev_3: >= 1"),
+    ("sensor.delay_samples=-1",
+     "components.sensor.parameters.delay_samples = -1 is outside the range of "
+     "delay_samples: >= 0 and <= 100"),
+    ("sensor.speed_cutoff=nan", "components.sensor.parameters.speed_cutoff = nan is not "
+                                "finite"),
+    ("sensor.speed_cutoff=0", "components.sensor.parameters.speed_cutoff = 0 is outside "
+                              "the range of speed_cutoff: > 0 Hz"),
+])
+def test_bad_sensor_parameters_are_named_before_any_instance(fmu_dir, tmp_path, capsys,
+                                                             override, text):
+    """The orchestrator refuses them from the declared ranges (or on loading), naming the
+    override: no FMU is instantiated and no run folder written."""
+    from passive_arm.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "paper_afsc", "--set", "sensor=encoder", "--set", override,
+                 "--fmus", str(fmu_dir), "--out", str(out), "--quiet"]) != 0
+    error = capsys.readouterr().err
+    assert f"--set {override}: {text}" in error, error
+    assert error.count("\n") == 1 and not (out / "run.json").exists()
+
+
+def test_a_sensor_fmu_built_after_a_python_fmu_ran_in_the_process_has_its_binaries(
+        fmu_dir, tmp_path):
+    """The sensor study builds the sensor FMUs after its first runs (the direct connection
+    needs none); by then ``pythonfmu`` in this process is an FMU's embedded copy, which has
+    no wrapper binaries."""
+    import zipfile
+
+    from passive_arm.fmus.build import build_all
+
+    assert run(load("paper_csmc", stop_time=0.01), fmu_dir).status == "ok"
+    path = build_all(tmp_path, names=["IdealSensor"])["IdealSensor"]
+    with zipfile.ZipFile(path) as archive:
+        binaries = [n for n in archive.namelist() if n.startswith("binaries/")]
+    assert "binaries/linux64/IdealSensor.so" in binaries, binaries

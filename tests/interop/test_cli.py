@@ -1,8 +1,11 @@
 """``passive-arm export-ssp`` and ``export-fmu`` write what other tools load."""
 
+import re
 import zipfile
+from pathlib import Path
 
 from fmpy import read_model_description
+from fmpy.util import read_csv
 from fmpy.ssp.ssd import read_ssd
 
 from passive_arm.cli import main
@@ -35,6 +38,14 @@ def test_export_ssp_and_fmu_from_the_command_line(tmp_path, capsys):
     inputs = {v.name: float(v.start) for v in md.modelVariables if v.causality == "input"}
     assert inputs["plant.payload_mass"] == 0.0
     assert "plant.tau1" not in inputs  # fed by the controller inside the container
+    # The README's events.csv is what `fmpy simulate --input-file` reads: a header naming
+    # the container's free inputs.
+    readme = (Path(__file__).parents[2] / "README.md").read_text()
+    block = re.search(r"```text\n(time,.*?)```", readme, re.S)[1]
+    (tmp_path / "events.csv").write_text(block)
+    events = read_csv(str(tmp_path / "events.csv"))
+    assert list(events.dtype.names) == ["time", *inputs]
+    assert events["plant.payload_mass"][-1] == 1.85 and events["time"][-1] == 12.0
 
 
 def test_exports_write_under_the_output_folder_and_refuse_a_folder_as_out(
@@ -52,3 +63,14 @@ def test_exports_write_under_the_output_folder_and_refuse_a_folder_as_out(
         assert "is a folder" in err[-1] and len([e for e in err if "error" in e]) == 1
         assert list(folder.iterdir()) == []
     assert not list(tmp_path.glob("**/*.partial"))
+
+
+def test_quiet_exports_print_one_line_naming_the_file(fmu_dir, tmp_path, capsys):
+    for command, name in (("export-fmu", "ClosedLoop.fmu"), ("export-ssp", "paper.ssp")):
+        for quiet in ([], ["--quiet"]):
+            assert main([command, "paper_afsc", "--out", str(tmp_path / name), "--fmu-dir",
+                         str(fmu_dir), "--set", "experiment.scheme=jacobi", *quiet]) == 0
+            lines = capsys.readouterr().out.splitlines()
+            # The last line names the file; --quiet leaves only it.
+            assert f"-> {tmp_path / name}" in lines[-1]
+            assert len(lines) == (1 if quiet or command == "export-ssp" else 2), lines

@@ -127,3 +127,30 @@ def test_the_closed_loop_with_an_encoder_equals_the_python_fmus(fmu_dir, native_
     assert max(worst.values()) == 0.0, sorted(worst.items(), key=lambda kv: -kv[1])[:3]
     assert np.any(np.asarray(python.signals["sensor.q3_meas"])
                   != np.asarray(python.signals["plant.q3"]))
+
+
+@pytest.mark.parametrize("reals, integers, text", [
+    ({}, {"counts_per_rev_1": 0}, "parameter counts_per_rev_1 = 0 is not allowed"),
+    ({}, {"delay_samples": -1}, "parameter delay_samples = -1 is not allowed"),
+    ({"speed_cutoff": math.nan}, {}, "parameter speed_cutoff = nan is not finite"),
+    ({"noise_std": math.nan}, {}, "parameter noise_std = nan is not finite"),
+], ids=["0-counts", "negative-delay", "nan-cutoff", "nan-noise"])
+def test_bad_parameters_fail_the_native_initialisation_naming_them(native_fmu_paths, reals,
+                                                                    integers, text):
+    md = read_model_description(str(native_fmu_paths["2.0"]["EncoderSensor"]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    logger = FmuLogger()
+    slave = FMU2Slave(guid=md.guid,
+                      unzipDirectory=extract(str(native_fmu_paths["2.0"]["EncoderSensor"])),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bad")
+    slave.instantiate(loggingOn=True, callbacks=logger.callbacks)
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    if reals:
+        slave.setReal([vr[k] for k in reals], list(reals.values()))
+    if integers:
+        slave.setInteger([vr[k] for k in integers], list(integers.values()))
+    with pytest.raises(FMICallException):
+        slave.exitInitializationMode()
+    assert text in logger.text(), logger.text()
+    slave.freeInstance()

@@ -90,14 +90,15 @@ def test_filter_gain_and_phase_equal_python_controls_discretisation_and_the_clos
     a, b = sensor.filter_coefficients(T)
     wc, w = 2 * math.pi * cutoff, 2 * math.pi * f
     # The low pass 2 pi f_c / (s + 2 pi f_c), discretised by python-control (ZOH).
-    low_pass = control.sample_system(control.tf([wc], [1.0, wc]), T, method="zoh")
+    low_pass = control.c2d(control.tf([wc], [1.0, wc]), T, method="zoh")
     num, den = (np.ravel(v) for v in control.tfdata(low_pass))
     assert den[0] == 1.0 and den[1] == pytest.approx(-a, abs=1e-15)
     assert num[-1] == pytest.approx(b, rel=1e-12)
     # The quotient (m_k - m_(k-1)) / T is held over the interval it measures, so the
     # estimate is that filter advanced by a sample: H(z) = G(z) (z - 1) / T.
     estimate = low_pass * control.tf([1.0, -1.0], [T], T)
-    response = complex(estimate(np.exp(1j * w * T)))
+    frequency = control.frequency_response(estimate, [w])
+    response = complex(np.squeeze(frequency.magnitude * np.exp(1j * frequency.phase)))
     theta = w * T
     gain = 2 * math.sin(theta / 2) / T * b / math.sqrt(1 - 2 * a * math.cos(theta) + a * a)
     phase = math.pi / 2 + theta / 2 - math.atan2(math.sin(theta), math.cos(theta) - a)

@@ -1,6 +1,7 @@
 """`passive-arm paper` end to end through the real FMUs, shortened to 3 s (events scaled)."""
 
 import json
+import re
 
 import pytest
 from PIL import Image
@@ -33,6 +34,19 @@ def test_shortened_scenario_keeps_the_event_at_the_same_fraction():
     assert [e.time for e in scenario.events] == pytest.approx([STOP_TIME_S / 2])
     with pytest.raises(ValueError, match="stop_time"):
         paper.load("paper_afsc", stop_time=-1.0)
+
+
+def test_a_shortened_description_states_the_times_that_ran():
+    full = paper.load("paper", stop_time=None).description
+    text = " ".join(paper.load("paper", stop_time=4.0).description.split())
+    assert text.startswith("Shortened by --stop-time to 4 s")
+    # Every mention of the full run's 24 s and of the event's 12 s gives this run's.
+    assert text.count("24 s [here 4 s]") == " ".join(full.split()).count("24 s") >= 2
+    assert text.count("12 s [here 2 s]") == " ".join(full.split()).count("12 s") >= 2
+    assert re.search(r"(24|12) s(?! \[here)", text) is None
+    # A description naming no time of the run is left as it is.
+    assert paper.load("paper_csmc", stop_time=4.0).description == \
+        paper.load("paper_csmc").description
 
 
 def test_every_run_writes_its_folder(paper_out):

@@ -93,3 +93,25 @@ def test_the_paper_report_says_per_claim_whether_realistic_sensing_changes_it(
     text = report.read_text()
     assert "### Under realistic sensing" in text
     assert all(line in text for line in claim_lines)
+
+
+@pytest.mark.parametrize("peaks, wanted", [
+    ((0.02, 0.009, 0.0048, 0.0055), "stops falling with resolution (16384 -> 2^20 counts: "
+                                    "max |e| after the payload change 0.0048 -> 0.0055 rad)"),
+    ((0.02, 0.009, 0.0048, 0.0001), "still falls with resolution (16384 -> 2^20 counts: "
+                                    "0.0048 -> 1.000e-04 rad), no floor reached"),
+])
+def test_the_filters_error_floor_is_decided_from_the_finest_resolutions(peaks, wanted):
+    from passive_arm.reporting.sensor_report import SensorRun, _lag_line
+    from passive_arm.studies.sensors import layout
+
+    plan = layout()
+    clean = plan.grid["filtered"][0]
+    scenario = load("paper_csmc").to_dict()
+    runs = [SensorRun("CSMC", "csmc", setting, scenario, "", "ok", "",
+                      {"windows": {"whole": {}, "after_12s": {"max_abs_error": peak}}}, 0.0)
+            for setting, peak in zip([s for s in study_settings() if s.key in clean], peaks)]
+    line = _lag_line({(r.role, r.setting.key): r for r in runs}, plan,
+                     {r.setting.key for r in runs})
+    assert wanted in line, line
+    assert "|e| of about 0.007958 rad" in line  # 0.5 rad/s2 x 1/(2 pi 10 Hz) / 1 1/s

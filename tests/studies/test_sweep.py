@@ -9,7 +9,10 @@ import pytest
 
 from passive_arm.engine.scenario import load_scenario
 
-from passive_arm.studies.sweep import _open_results, best_point, summarise
+from passive_arm.engine.system import resolve_fmus
+from passive_arm.studies.sweep import (_open_results, best_point, format_summary,
+                                       parameter_label, summarise, value_label,
+                                       write_figures)
 from passive_arm.studies.sweep_file import (SweepFileError, csv_columns, expand_runs,
                                             load_sweep, run_id, sweep_from_table)
 
@@ -151,6 +154,76 @@ def test_event_overrides_reach_the_scenario():
         load_scenario("paper", [("events.3.time", 1.0)])
     with pytest.raises(ValueError, match=r"events\.0\.plant\.m3.*payload_mass"):
         load_scenario("paper", [("events.0.plant.m3", 1.0)])
+
+
+@pytest.mark.parametrize("parameter, label", [
+    ("events.0.plant.payload_mass",
+     "payload added to the end-effector mass m3, plant.payload_mass from t = 12 s (kg)"),
+    ("plant.m3", "end-effector mass at the tip, without payload, plant.m3 (kg)"),
+    ("controller.gamma", "AFSC adaptation constant, dtheta/dt = gamma S phi(S), "
+                         "controller.gamma (1/s2)"),
+    ("experiment.step", "communication step, experiment.step (s)"),
+    ("events.0.time", "time of event 0, events.0.time (s)"),
+    ("scenario", "base scenario"),
+    ("plant.not_a_variable", "plant.not_a_variable"),
+])
+def test_figure_axes_name_parameters_by_their_model_description(fmu_dir, parameter, label):
+    scenario = load_scenario("paper_afsc")
+    files = resolve_fmus(scenario, fmu_dir, build=False)
+    assert parameter_label(parameter, scenario, files) == label
+
+
+def test_enumerated_group_values_are_named_and_the_table_states_the_rule():
+    scenario = load_scenario("paper_afsc")
+    assert value_label("controller.law", "2", scenario) == "AFSC (2)"
+    assert value_label("controller.law", "9", scenario) == "9"
+    assert value_label("controller.gamma", "2", scenario) == "2"
+    sweep = sweep_from_table(table(group="controller.law", grid={"controller.law": [0, 2]}))
+    rows = [{"run_id": spec.run_id, "group": spec.group, "status": "ok", "verdict": "tracked",
+             "windows.whole.rms_error": "0.1"} for spec in expand_runs(sweep)]
+    lines = format_summary(sweep, summarise(sweep, rows), scenario).splitlines()
+    assert [line.split()[:3] for line in lines[2:4]] == [["CSMC", "(0)", "1"],
+                                                         ["AFSC", "(2)", "1"]]
+    assert lines[-1].startswith("lost: completed runs with the verdict 'control lost' "
+                                "(verdict rule: failed:")
+
+
+def test_sweep_figures_label_metrics_and_parameters(fmu_dir, tmp_path, monkeypatch):
+    from passive_arm.reporting import sweep_plots
+
+    drawn = []
+    monkeypatch.setattr(sweep_plots, "plot_metric",
+                        lambda series, path, **labels: drawn.append((series, labels)))
+    sweep = sweep_from_table(table(group="controller.law", grid={
+        "controller.law": [0, 2], "events.0.plant.payload_mass": [0.0, 1.85]}))
+    rows = [{"run_id": spec.run_id, "group": spec.group, "status": "ok",
+             "windows.whole.rms_error": "0.1",
+             **{k: str(v) for k, v in spec.parameters.items()}}
+            for spec in expand_runs(sweep)]
+    write_figures(sweep, rows, tmp_path, fmu_dir)
+    (series, labels), = drawn
+    assert labels["y_label"] == "RMS tracking error over the whole run (rad)"
+    assert labels["x_label"] == ("payload added to the end-effector mass m3, "
+                                 "plant.payload_mass from t = 12 s (kg)")
+    assert labels["title"].startswith("sweep: RMS tracking error over the whole run")
+    assert list(series) == ["CSMC (0)", "AFSC (2)"]
+
+
+def test_long_sweep_titles_are_wrapped_not_cut(tmp_path, monkeypatch):
+    from matplotlib.axes import Axes
+
+    from passive_arm.reporting.sweep_plots import plot_metric
+
+    titles = []
+    original = Axes.set_title
+    monkeypatch.setattr(Axes, "set_title", lambda ax, text, **kw: titles.append(text)
+                        or original(ax, text, **kw))
+    title = "sweep: " + "a long metric name " * 12 + "end-effector"
+    plot_metric({"all": [(0.0, 1.0), (1.0, 2.0)]}, tmp_path / "f.png", title=title,
+                x_label="x (s)", y_label="y (rad)")
+    (drawn,) = titles
+    assert drawn.replace("\n", " ") == title and drawn.count("\n") >= 2
+    assert "end-effector" in drawn.splitlines()[-1]
 
 
 def write_csv(path, sweep, rows):

@@ -95,7 +95,8 @@ def test_outputs_summary_figures_and_record(laws_by_payload):
                              for m in METRICS)
     lines = summary.table.splitlines()
     assert lines[0].split()[:3] == ["scenario", "runs", "failed"]
-    assert [line.split()[:3] for line in lines[2::len(METRICS)]] == [
+    assert lines[-1].startswith("lost: completed runs with the verdict")
+    assert [line.split()[:3] for line in lines[2:-1:len(METRICS)]] == [
         ["paper_csmc", "2", "0"], ["paper_afsc", "2", "0"]]
     assert record["summary"]["paper_afsc"]["metrics"][METRICS[0]]["n"] == 2
 
