@@ -158,18 +158,17 @@ def _stage(model: ModelSource, tree: SourceTree, resources: Path, package: str) 
         f"from {package}.fmus.framework import hold_entry_namespace\n"
         f"from {package}.fmus.models.{model.name} import {model.model_identifier}  # noqa: F401\n"
         "\nhold_entry_namespace(globals())\n")
-    import pythonfmu
-
     embedded = resources / "pythonfmu"
     embedded.mkdir()
-    for source in Path(pythonfmu.__file__).parent.glob("*.py"):
+    for source in _installed_pythonfmu().glob("*.py"):
         shutil.copy2(source, embedded / source.name)
 
 
 def _describe(resources: Path, package: str, identifier: str) -> tuple[bytes, str]:
     """modelDescription.xml and requirements.txt of the staged model, from its own class
     (imported from the staging folder, then forgotten again)."""
-    import pythonfmu  # noqa: F401 - the installed one, not the copy in the staging folder
+    # Imported before the staging folder joins sys.path, so the copy there is never loaded.
+    import pythonfmu  # noqa: F401
 
     entry = entry_module(package)
     sys.path.insert(0, str(resources))
@@ -186,12 +185,18 @@ def _describe(resources: Path, package: str, identifier: str) -> tuple[bytes, st
     return parseString(tostring(xml, "UTF-8")).toprettyxml(encoding="UTF-8"), requirements
 
 
+def _installed_pythonfmu() -> Path:
+    """The installed pythonfmu package folder.
+
+    From the distribution, not the imported module: once a Python FMU has run in this
+    process, ``pythonfmu`` is the copy in that FMU's resources folder, which holds no
+    binaries (a build after a run wrote FMUs without any)."""
+    return Path(metadata.distribution("pythonfmu").locate_file("pythonfmu"))
+
+
 def _wrapper_binaries() -> list[tuple[Path, str]]:
     """pythonfmu's prebuilt FMI wrapper libraries: (file, platform folder)."""
-    # From the installed distribution, not the imported module: once a Python FMU has run
-    # in this process, ``pythonfmu`` is the copy in its resources folder, which holds no
-    # binaries (a build after a run wrote FMUs without any).
-    root = Path(metadata.distribution("pythonfmu").locate_file("pythonfmu/resources/binaries"))
+    root = _installed_pythonfmu() / "resources" / "binaries"
     return [(p, p.parent.relative_to(root).as_posix()) for p in sorted(root.rglob("*"))
             if p.suffix in (".so", ".dll", ".dylib")]
 
