@@ -27,6 +27,7 @@ import ctypes
 import json
 import math
 import operator
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -87,6 +88,20 @@ UNIT_DEFINITIONS: dict[str, dict[str, float]] = {
 
 
 _FINALIZING: set[str] = set()
+
+
+def _forget_repeated_path(resources: str | None) -> None:
+    """Keep one entry of this FMU's resources folder in ``sys.path``.
+
+    pythonfmu 0.7.0's library inserts the folder at the front of the host's ``sys.path`` at
+    every instantiation and never removes it: a host that instantiates FMUs for hours (a
+    sweep worker) would scan an ever longer path on every import. Only later copies are
+    dropped; the first one, which the imports use, stays where it is."""
+    if not resources:
+        return
+    first = next((i for i, entry in enumerate(sys.path) if entry == resources), None)
+    if first is not None:
+        sys.path[first + 1:] = [entry for entry in sys.path[first + 1:] if entry != resources]
 
 
 def _finalize_at_exit(resources: str | None, identifier: str) -> None:
@@ -227,6 +242,7 @@ class CoreSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         _finalize_at_exit(kwargs.get("resources"), type(self).__name__)
+        _forget_repeated_path(kwargs.get("resources"))
         self.core = None
         self.start_time = 0.0
         self._state = INSTANTIATED

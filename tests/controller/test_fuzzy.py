@@ -23,7 +23,7 @@ def test_memberships_follow_the_set_order():
     mu = fuzzy.memberships(1.0)
     assert mu[3] == 1.0  # P
     assert mu[2] == mu[4] == pytest.approx(math.exp(-2.0))
-    assert max(range(5), key=lambda i: fuzzy.memberships(-2.2)[i]) == 0  # VN
+    assert max(range(5), key=lambda i: fuzzy.memberships(-2.2)[i]) == 0  # NL
 
 
 @pytest.mark.parametrize("s", [-50.0, -2.0, -0.3, 0.0, 0.7, 1.5, 3.0, 80.0, 1e6])
@@ -35,7 +35,7 @@ def test_regressor_sums_to_one_and_is_positive(s):
 
 def test_regressor_far_outside_goes_to_the_extreme_set():
     fuzzy = FuzzySystem(CENTERS, WIDTHS)
-    # All Gaussians underflow to 0 here; the regressor still picks VP (and VN).
+    # All Gaussians underflow to 0 here; the regressor still picks PL (and NL).
     assert fuzzy.memberships(1e3) == (0.0,) * 5
     assert fuzzy.regressor(1e3)[4] == pytest.approx(1.0)
     assert fuzzy.regressor(-1e3)[0] == pytest.approx(1.0)

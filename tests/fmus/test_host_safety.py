@@ -99,3 +99,23 @@ FUZZ_SEEDS = 6
                                   "TorqueLoopActuator", "IdealActuator"])
 def test_random_fmi_call_sequences_never_kill_the_host(fmu_paths, name):
     assert crashes(["fuzz", fmu_paths[name]], runs=FUZZ_SEEDS, seeded=True) == 0
+
+
+def test_repeated_instances_leave_one_copy_of_the_fmus_folder_in_sys_path(fmu_paths,
+                                                                          tmp_path):
+    # pythonfmu's library inserts the resources folder at every instantiation; a host that
+    # instantiates for hours (a sweep worker) would otherwise grow sys.path without bound.
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    path = fmu_paths["IdealActuator"]
+    md = read_model_description(str(path))
+    unzipped = extract(str(path), str(tmp_path / "unzipped"))
+    for i in range(5):
+        slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                          modelIdentifier=md.coSimulation.modelIdentifier,
+                          instanceName=f"a{i}")
+        slave.instantiate()
+        slave.freeInstance()
+    copies = [entry for entry in sys.path if entry.startswith(str(tmp_path))]
+    assert len(copies) == 1, copies
