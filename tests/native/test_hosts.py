@@ -3,6 +3,7 @@ CMake route (so the sources are complete for other platforms), run by the reposi
 host with an empty environment (no Python anywhere), by libcosim from the exported SSP and
 by fmpy's container FMU, each equal to our master or to fmpy."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -26,6 +27,15 @@ STOP_TIME, EVENT_TIME = 2.5, 1.25
 LIBCOSIM_TOLERANCE = 1e-10
 INPUT_DEPENDENT_AT_START = {"plant.qdd1", "plant.qdd2", "plant.qdd3",
                             "plant.brake2_torque", "plant.brake3_torque"}
+
+def _sanitizer_runtime() -> list[str]:
+    """``NAME=value`` of the sanitizer runtime when the FMUs were built with sanitizers
+    (tests/native/test_sanitizers.py): their binaries need it preloaded, nothing else."""
+    if "-fsanitize" not in os.environ.get("PASSIVE_ARM_NATIVE_CFLAGS", ""):
+        return []
+    return [f"{name}={os.environ[name]}" for name in ("LD_PRELOAD", "ASAN_OPTIONS",
+                                                       "UBSAN_OPTIONS") if name in os.environ]
+
 
 linux_gcc = pytest.mark.skipif(not sys.platform.startswith("linux")
                                or shutil.which("gcc") is None, reason="needs Linux and gcc")
@@ -69,8 +79,8 @@ def test_the_c_host_runs_them_with_an_empty_environment(c_host, native_fmu_paths
                    and v.type == "Real"]
         experiment = md.defaultExperiment
         step, stop = float(experiment.stepSize), float(experiment.stopTime)
-        run_ = subprocess.run(["env", "-i", str(c_host), extract(str(fmu)),
-                               md.coSimulation.modelIdentifier, md.guid, repr(step),
+        run_ = subprocess.run(["env", "-i", *_sanitizer_runtime(), str(c_host),
+                               extract(str(fmu)), md.coSimulation.modelIdentifier, md.guid, repr(step),
                                str(round(stop / step)),
                                ",".join(str(v.valueReference) for v in outputs)],
                               capture_output=True, text=True, timeout=60)

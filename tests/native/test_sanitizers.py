@@ -58,15 +58,28 @@ def test_a_sanitized_build_catches_a_heap_overflow(tmp_path):
     assert "heap-buffer-overflow" in run.stderr
 
 
+# The whole 24 s studies (test_studies_equal.py) run the code paths the model tests run,
+# for minutes under the sanitizers; a binary rebuilt by CMake has no sanitizer flags.
+NOT_SANITIZED = ("test_sanitizers.py", "test_studies_equal.py")
+NOT_SANITIZED_TESTS = (
+    "test_hosts.py::test_a_binary_rebuilt_from_sources_gives_the_same_results",)
+
+
+@pytest.mark.timeout(1200)
 def test_the_native_tests_pass_under_the_sanitizers(tmp_path):
+    # (--deselect takes node ids relative to the rootdir: the run starts there.)
+    root = NATIVE_TESTS.parents[1]
+    here = NATIVE_TESTS.relative_to(root).as_posix()
+    options = [*(f"--ignore={NATIVE_TESTS / name}" for name in NOT_SANITIZED),
+               *(f"--deselect={here}/{node}" for node in NOT_SANITIZED_TESTS)]
     run = subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
-         "--basetemp", str(tmp_path / "session"), str(NATIVE_TESTS),
-         "--deselect", f"{NATIVE_TESTS / 'test_sanitizers.py'}"],
-        capture_output=True, text=True, timeout=1500,
+         "--basetemp", str(tmp_path / "session"), here, *options], cwd=root,
+        capture_output=True, text=True, timeout=1100,
         env=_environment(PASSIVE_ARM_NATIVE_CFLAGS=SANITIZE))
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     assert " passed" in run.stdout and "AddressSanitizer" not in run.stderr
+    assert f"{2 * len(NOT_SANITIZED_TESTS)} deselected" in run.stdout  # (one per FMI version)
 
 
 def test_random_fmi_call_sequences_are_clean_under_the_sanitizers(tmp_path):
