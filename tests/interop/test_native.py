@@ -74,10 +74,10 @@ def _without_exit_hook(unzipped: Path) -> None:
     """Switch the FMU's exit-time workaround off in its unzipped copy (the stock wrapper's
     behaviour), to reproduce the abort it prevents."""
     (framework,) = unzipped.glob("resources/*/fmus/framework.py")
-    text = framework.read_text()
+    head, hook, body = framework.read_text().partition("def _finalize_at_exit(")
     marker = "    if not resources:\n        return\n"
-    assert marker in text
-    framework.write_text(text.replace(marker, "    return\n", 1))
+    assert hook and marker in body
+    framework.write_text(head + hook + body.replace(marker, "    return\n", 1))
 
 
 def _exit_run(host, unzipped, md, environment):
