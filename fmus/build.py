@@ -242,11 +242,22 @@ def build_all(out_dir: Path, force: bool = False, names: list[str] | None = None
         Model identifier -> FMU path, for every model asked for.
     """
     tree = tree or SourceTree.installed()
-    out_dir = Path(out_dir)
+    return build_stale(Path(out_dir), discover_models(tree.fmus / "models"), names,
+                       lambda model: source_hash(model, tree),
+                       lambda model, out: build_fmu(model, out, tree), force, rebuilt)
+
+
+def build_stale(out_dir: Path, models, names, digest_of, build_one, force: bool = False,
+                rebuilt: list | None = None) -> dict[str, Path]:
+    """Build into ``out_dir`` each of ``models`` (or those ``names``) whose digest differs
+    from the one stamped at its last build, or whose FMU is missing; model identifier ->
+    FMU path. ``digest_of(model)`` hashes its sources, ``build_one(model, out_dir)`` builds
+    it; the stamps file is rewritten after each build, so an interrupted build keeps the
+    others' stamps."""
     out_dir.mkdir(parents=True, exist_ok=True)
     stamp_path = out_dir / STAMP_FILE
     stamps = json.loads(stamp_path.read_text()) if stamp_path.is_file() else {}
-    models = {m.model_identifier: m for m in discover_models(tree.fmus / "models")}
+    models = {m.model_identifier: m for m in models}
     if names is not None:
         unknown = sorted(set(names) - set(models))
         if unknown:
@@ -255,9 +266,9 @@ def build_all(out_dir: Path, force: bool = False, names: list[str] | None = None
     paths = {}
     for name, model in models.items():
         target = out_dir / f"{name}.fmu"
-        digest = source_hash(model, tree)
+        digest = digest_of(model)
         if force or stamps.get(name) != digest or not target.is_file():
-            build_fmu(model, out_dir, tree)
+            build_one(model, out_dir)
             stamps[name] = digest
             partial = stamp_path.with_suffix(".partial")
             partial.write_text(json.dumps(stamps, indent=1, sort_keys=True))

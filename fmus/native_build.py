@@ -20,7 +20,6 @@ from __future__ import annotations
 import hashlib
 import importlib
 import importlib.util
-import json
 import math
 import os
 import platform
@@ -37,7 +36,7 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 from .. import controller, plant
-from .build import STAMP_FILE, ModelSource, discover_models
+from .build import ModelSource, build_stale, discover_models
 from .framework import INPUT, OUTPUT, PARAMETER, UNIT_DEFINITIONS, VENDOR_TOOL
 
 NATIVE_DIR = Path(__file__).parent / "native"
@@ -500,27 +499,8 @@ def build_all_native(fmu_dir: Path, fmi_version: str = "2.0", force: bool = Fals
     if cc is None:
         raise NativeBuildError("native FMUs need a C compiler: none found (set CC or "
                                "install cc); the Python FMUs work without one")
-    out_dir = native_dir(fmu_dir, fmi_version)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    stamp_path = out_dir / STAMP_FILE
-    stamps = json.loads(stamp_path.read_text()) if stamp_path.is_file() else {}
-    models = {m.model_identifier: m for m in discover_models()}
-    if names is not None:
-        unknown = sorted(set(names) - set(models))
-        if unknown:
-            raise ValueError(f"unknown FMU model(s) {unknown}; known: {sorted(models)}")
-        models = {n: models[n] for n in names}
-    paths = {}
-    for name, model in models.items():
-        target = out_dir / f"{name}.fmu"
-        digest = native_source_hash(model, fmi_version, cc, extra_cflags)
-        if force or stamps.get(name) != digest or not target.is_file():
-            build_native_fmu(model, out_dir, fmi_version, extra_cflags, cc=cc)
-            stamps[name] = digest
-            partial = stamp_path.with_suffix(".partial")
-            partial.write_text(json.dumps(stamps, indent=1, sort_keys=True))
-            partial.replace(stamp_path)
-            if rebuilt is not None:
-                rebuilt.append(name)
-        paths[name] = target
-    return paths
+    return build_stale(native_dir(fmu_dir, fmi_version), discover_models(), names,
+                       lambda model: native_source_hash(model, fmi_version, cc, extra_cflags),
+                       lambda model, out: build_native_fmu(model, out, fmi_version,
+                                                           extra_cflags, cc=cc),
+                       force, rebuilt)
