@@ -335,7 +335,9 @@ class FmuInstance:
         The raw ctypes FMI functions; they return the FMI status as an int.
     """
 
-    def __init__(self, path, name: str):
+    def _load(self, path, name: str, slave_class):
+        """Read the FMU once (checksum, model description, unzipped copy, all cached by
+        checksum) and return its fmpy slave object, not yet instantiated."""
         self.path = Path(path).resolve()
         self.name = name
         self.sha256 = fmu_sha256(self.path)
@@ -343,9 +345,12 @@ class FmuInstance:
         self.variables = {v.name: v for v in self.description.modelVariables}
         unzipped = _extracted(self.sha256, str(self.path))
         self.logger = FmuLogger()
-        self.slave = FMU2Slave(guid=self.description.guid, unzipDirectory=unzipped,
-                               modelIdentifier=self.description.coSimulation.modelIdentifier,
-                               instanceName=name)
+        return slave_class(guid=self.description.guid, unzipDirectory=unzipped,
+                           modelIdentifier=self.description.coSimulation.modelIdentifier,
+                           instanceName=name)
+
+    def __init__(self, path, name: str):
+        self.slave = self._load(path, name, FMU2Slave)
         hold_finalizer(self.slave.dll)
         functions = self.slave._functions  # the raw ctypes functions, no Python wrapper
         self.set_real = functions["fmi2SetReal"]
@@ -455,16 +460,7 @@ class Fmu3Instance(FmuInstance):
     fmi_version = "3.0"
 
     def __init__(self, path, name: str):
-        self.path = Path(path).resolve()
-        self.name = name
-        self.sha256 = fmu_sha256(self.path)
-        self.description = _model_description(self.sha256, str(self.path))
-        self.variables = {v.name: v for v in self.description.modelVariables}
-        unzipped = _extracted(self.sha256, str(self.path))
-        self.logger = FmuLogger()
-        self.slave = FMU3Slave(guid=self.description.guid, unzipDirectory=unzipped,
-                               modelIdentifier=self.description.coSimulation.modelIdentifier,
-                               instanceName=name)
+        self.slave = self._load(path, name, FMU3Slave)
         functions = self.slave._functions
         set64 = _raw(functions["fmi3SetFloat64"], _VALUES3)
         get64 = _raw(functions["fmi3GetFloat64"], _VALUES3)
